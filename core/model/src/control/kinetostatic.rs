@@ -1,0 +1,176 @@
+//! Inverse kinetostatics each tick: command the equilibrium the plate will actually take.
+//!
+//! At the desired position `p_d` the robot balances on a two-parameter family of plate
+//! orientations; [`crate::kinetostatics::inverse`] picks the least-tilt one, `R_eq`, and the
+//! motor coordinates that hold it. Commanding those instead of the `R = I` lengths removes the
+//! mismatch between the commanded and the settled pose (the plate still tilts by
+//! `theta_e(R_eq)`: that much is forced by the under-actuation, not by the controller).
+//!
+//! The sphere rate is absolute, and the plate turns along the path (`R_eq` changes with
+//! `p_d`), so the wheels must supply only the difference: `ω_rel (F1) = R_eqᵀ (ω_des − ω_plate)`
+//! with `ω_plate = log(R_eq,k R_eq,k−1ᵀ) / dt`, the finite difference of successive
+//! solutions (a backward difference: half a tick of lag, which is why it is cheap and
+//! needs no derivative of the optimiser).
+//!
+//! Each solve is warm-started from the last feasible one (extrapolated from the two before
+//! when they are consecutive), so along a path it costs one or two SQP steps. When no orientation balances within the tension limits the last feasible
+//! command is held and the tick is flagged ([`CommandStatus::Held`]) rather than sending
+//! lengths the model says cannot be in equilibrium.
+
+use super::WheelIntegrator;
+use super::{command_at, support_pose, wheel_rates, CommandStatus, ControlInput, ControlOutput, Controller};
+use crate::kinematics::Pose;
+use crate::kinetostatics::{inverse, InverseOptions, InverseSolution};
+use crate::robot::Robot;
+use crate::sim::log_so3;
+use crate::{Matrix3, Vector3};
+
+/// Least-tilt equilibrium commands with plate-rotation compensation.
+#[derive(Debug, Clone)]
+pub struct KinetostaticController {
+    robot: Robot,
+    /// Options of every inverse solve (defaults: restarts on, stability reported).
+    pub options: InverseOptions,
+    /// Warm-start each solve from the linear extrapolation of the last two solutions (a
+    /// predictor step, second-order close along a smooth path, which saves SQP iterations).
+    /// Default on.
+    pub predict: bool,
+    /// The last feasible inverse solution: the warm start and what is held on failure.
+    last_feasible: Option<InverseSolution>,
+    /// The solution of the tick before, when both ticks were feasible (for the predictor).
+    prev_feasible: Option<InverseSolution>,
+    /// Orientation commanded on the previous tick, for the plate rate.
+    prev_r: Option<Matrix3>,
+    wheels: WheelIntegrator,
+}
+
+impl KinetostaticController {
+    /// The law for `robot` (cloned once here, so that a step never allocates).
+    pub fn new(robot: &Robot) -> Self {
+        Self {
+            robot: robot.clone(),
+            options: InverseOptions::default(),
+            predict: true,
+            last_feasible: None,
+            prev_feasible: None,
+            prev_r: None,
+            wheels: WheelIntegrator::new(),
+        }
+    }
+
+    /// The last feasible inverse solution (the pose being commanded or held).
+    pub fn last_feasible(&self) -> Option<&InverseSolution> {
+        self.last_feasible.as_ref()
+    }
+
+    /// `2 z_k − z_{k−1}` for the rotation vector, tensions and multipliers of the last two
+    /// solutions, when both came from consecutive ticks with the same status.
+    fn predicted(&self) -> Option<InverseSolution> {
+        let (a, b) = (self.prev_feasible?, self.last_feasible?);
+        if !self.predict || a.status != b.status {
+            return None;
+        }
+        let mut g = b;
+        g.rotation = b.rotation * 2.0 - a.rotation;
+        g.tensions = b.tensions * 2.0 - a.tensions;
+        g.multipliers = b.multipliers * 2.0 - a.multipliers;
+        Some(g)
+    }
+}
+
+impl Controller for KinetostaticController {
+    fn step(&mut self, input: &ControlInput, out: &mut ControlOutput) {
+        let sp = &input.setpoint;
+        let zero = Vector3::zeros();
+        let mut stable = None;
+        let mut iterations = 0;
+        // The pose to command, the velocity of its origin, and how it came about.
+        let (pose, v, status) = if sp.on_support {
+            self.prev_feasible = None;
+            (support_pose(sp), zero, CommandStatus::OnSupport)
+        } else {
+            let p = &sp.plate_position;
+            let phi = &self.wheels.phi;
+            let predicted = self.predicted();
+            let mut inv = match predicted {
+                // A predicted start that fails is retried from the last solution (with the
+                // restarts), so prediction never costs a solution.
+                Some(pred) => {
+                    let quick = InverseOptions {
+                        restarts: false,
+                        ..self.options
+                    };
+                    inverse(&self.robot, p, &zero, phi, Some(&pred), &quick)
+                }
+                None => inverse(
+                    &self.robot,
+                    p,
+                    &zero,
+                    phi,
+                    self.last_feasible.as_ref(),
+                    &self.options,
+                ),
+            };
+            iterations = inv.iterations;
+            if !inv.feasible && predicted.is_some() {
+                inv = inverse(
+                    &self.robot,
+                    p,
+                    &zero,
+                    phi,
+                    self.last_feasible.as_ref(),
+                    &self.options,
+                );
+                iterations += inv.iterations;
+            }
+            if inv.feasible {
+                stable = self.options.stability.then_some(inv.stability.stable);
+                self.prev_feasible = self.last_feasible;
+                self.last_feasible = Some(inv);
+                (inv.pose, sp.plate_velocity, CommandStatus::Ok)
+            } else if let Some(held) = &self.last_feasible {
+                self.prev_feasible = None;
+                (held.pose, zero, CommandStatus::Held)
+            } else {
+                (
+                    Pose::at(sp.plate_position),
+                    sp.plate_velocity,
+                    CommandStatus::Held,
+                )
+            }
+        };
+        let plate_omega = match self.prev_r {
+            Some(r0) if input.dt > 0.0 && self.wheels.started => {
+                log_so3(&(pose.r * r0.transpose())) / input.dt
+            }
+            _ => zero,
+        };
+        self.prev_r = Some(pose.r);
+        let phi_dot = wheel_rates(&self.robot, &pose.r, &sp.sphere_omega, &plate_omega);
+        self.wheels.advance(phi_dot, input.dt);
+        match command_at(
+            &self.robot,
+            &pose,
+            &self.wheels.phi,
+            &v,
+            &plate_omega,
+            &sp.sphere_omega,
+        ) {
+            Some((q, q_dot)) => {
+                out.q_cmd = q;
+                out.q_dot_ff = q_dot;
+                out.pose = pose;
+                out.status = status;
+            }
+            None => {
+                out.q_dot_ff.fill(0.0);
+                out.status = CommandStatus::Invalid;
+            }
+        }
+        out.phi = self.wheels.phi;
+        out.phi_dot = phi_dot;
+        out.plate_omega = plate_omega;
+        out.stable = stable;
+        out.iterations = iterations;
+    }
+}

@@ -1,0 +1,271 @@
+//! Controllers: once per tick, a trajectory [`Setpoint`] becomes winch commands `q`.
+//!
+//! The robot's eight winches are position-controlled by their drives, so a controller here
+//! is a feedforward law: it decides which motor coordinates (and which rates, as velocity
+//! feedforward for the drives) realise the desired plate position and sphere rate. Two
+//! laws, one question: how much of the plate's under-actuation the command knows about.
+//!
+//! - [`PlainController`]: what the paper's prototype did. `q` from inverse *kinematics* at
+//!   the desired position with `R = I`, wheel angles integrated from the desired sphere
+//!   rate as if the plate never turned (`φ̇ = J_w⁻¹ ω_des`). The plate then settles wherever
+//!   gravity puts it for that `q` (tilted: the parasitic inclination), and the sphere turns
+//!   with the plate on top of what the wheels give it.
+//! - [`KinetostaticController`]: inverse *kinetostatics* each tick (warm-started) for the
+//!   least-tilt equilibrium orientation `R_eq` at the desired position, `q` from that pose,
+//!   and wheel rates that cancel the plate's own rotation along the path:
+//!   `ω_rel (F1) = R_eqᵀ (ω_des − ω_plate)`, with `ω_plate` the rate of `R_eq` (finite
+//!   difference of successive ticks).
+//!
+//! While the plate rests on its support (`Setpoint::on_support`, Trajectory 1) both laws
+//! command the support pose itself and only the wheels move: there is no equilibrium to
+//! choose, the support holds the plate.
+//!
+//! Both are pure and allocation-free: plain data in ([`ControlInput`], with the tick length
+//! injected), plain data out ([`ControlOutput`], overwritten in place), every piece of
+//! scratch made at construction. Nothing reads a clock.
+
+mod kinetostatic;
+mod plain;
+#[cfg(test)]
+mod tests;
+
+pub use kinetostatic::KinetostaticController;
+pub use plain::PlainController;
+
+use crate::kinematics::Pose;
+use crate::robot::Robot;
+use crate::trajectory::Setpoint;
+use crate::{Matrix3, Vector3, Vector8};
+use std::fmt;
+use std::str::FromStr;
+
+/// What a controller is given each tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlInput {
+    /// Length of the tick the command is for (s). The first call of a fresh controller
+    /// ignores it (it sets the initial command); later calls integrate wheel angles over it.
+    pub dt: f64,
+    /// The trajectory at the end of the tick.
+    pub setpoint: Setpoint,
+    /// Encoder readings of the winches (m). The laws here are feedforward (the winch
+    /// drives close the position loops) and do not read them; they are part of the
+    /// signature so a feedback law fits the same slot.
+    pub q_measured: Vector8,
+}
+
+/// How a tick's command came about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CommandStatus {
+    /// Computed as the law says.
+    Ok,
+    /// The plate rests on its support: `q` from the support pose, only the wheels move.
+    OnSupport,
+    /// Inverse kinetostatics found no equilibrium in bounds: the last feasible plate pose
+    /// is held (the wheels keep following the desired rate). Before any feasible solution
+    /// the `R = I` pose is used instead, as the plain law would.
+    Held,
+    /// The pose could not be evaluated (a zero-length cable, a non-finite setpoint): the
+    /// previous command is repeated unchanged.
+    Invalid,
+}
+
+impl CommandStatus {
+    /// A small integer for CSV columns: 0 ok, 1 on support, 2 held, 3 invalid.
+    pub fn code(self) -> u8 {
+        match self {
+            CommandStatus::Ok => 0,
+            CommandStatus::OnSupport => 1,
+            CommandStatus::Held => 2,
+            CommandStatus::Invalid => 3,
+        }
+    }
+}
+
+/// A controller's command for one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlOutput {
+    /// Motor coordinates to command (m).
+    pub q_cmd: Vector8,
+    /// Their rates (m/s), the drives' velocity feedforward: `q̇ = −Wᵀ ξ` at the commanded pose.
+    pub q_dot_ff: Vector8,
+    /// Commanded wheel angles (rad) and rates (rad/s).
+    pub phi: Vector3,
+    pub phi_dot: Vector3,
+    /// The plate pose `q_cmd` was computed at: `R = I` (plain), `R_eq` (kinetostatic), or
+    /// the support pose.
+    pub pose: Pose,
+    /// The plate angular velocity (F0) the wheel rates compensate (zero for the plain law).
+    pub plate_omega: Vector3,
+    pub status: CommandStatus,
+    /// Whether the commanded equilibrium is stable (kinetostatic law, when known).
+    pub stable: Option<bool>,
+    /// Solver iterations spent this tick (inverse kinetostatics; 0 for the plain law).
+    pub iterations: usize,
+}
+
+impl ControlOutput {
+    /// An output at rest at `q` (what a controller overwrites on its first tick).
+    pub fn at_rest(q: Vector8) -> Self {
+        Self {
+            q_cmd: q,
+            q_dot_ff: Vector8::zeros(),
+            phi: Vector3::zeros(),
+            phi_dot: Vector3::zeros(),
+            pose: Pose::at(Vector3::zeros()),
+            plate_omega: Vector3::zeros(),
+            status: CommandStatus::Ok,
+            stable: None,
+            iterations: 0,
+        }
+    }
+}
+
+/// The interface of a control law.
+pub trait Controller {
+    /// Writes the command for the tick ending at `input.setpoint.t` into `out`.
+    /// Allocation-free.
+    fn step(&mut self, input: &ControlInput, out: &mut ControlOutput);
+}
+
+/// Which law to run (the `--controller` flag).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum ControllerKind {
+    /// The paper's prototype: inverse kinematics at `R = I`.
+    #[default]
+    Plain,
+    /// Inverse kinetostatics: the least-tilt equilibrium and plate-rotation compensation.
+    Kinetostatic,
+}
+
+impl ControllerKind {
+    pub const ALL: [ControllerKind; 2] = [ControllerKind::Plain, ControllerKind::Kinetostatic];
+
+    /// The command-line spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ControllerKind::Plain => "plain",
+            ControllerKind::Kinetostatic => "kinetostatic",
+        }
+    }
+}
+
+impl fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// An unknown spelling of a [`ControllerKind`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown controller `{0}` (expected one of: plain, kinetostatic)")]
+pub struct ParseControllerError(String);
+
+impl FromStr for ControllerKind {
+    type Err = ParseControllerError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        ControllerKind::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s)
+            .ok_or_else(|| ParseControllerError(s.to_string()))
+    }
+}
+
+/// Either law, dispatched without a box (so a simulation holding one stays plain data).
+/// Both variants carry a robot clone (a few KB, built once), so the size gap clippy warns
+/// about is not worth an indirection.
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
+pub enum AnyController {
+    Plain(PlainController),
+    Kinetostatic(KinetostaticController),
+}
+
+impl AnyController {
+    /// A fresh controller of the given kind for `robot`.
+    pub fn new(kind: ControllerKind, robot: &Robot) -> Self {
+        match kind {
+            ControllerKind::Plain => AnyController::Plain(PlainController::new(robot)),
+            ControllerKind::Kinetostatic => AnyController::Kinetostatic(KinetostaticController::new(robot)),
+        }
+    }
+
+    pub fn kind(&self) -> ControllerKind {
+        match self {
+            AnyController::Plain(_) => ControllerKind::Plain,
+            AnyController::Kinetostatic(_) => ControllerKind::Kinetostatic,
+        }
+    }
+}
+
+impl Controller for AnyController {
+    fn step(&mut self, input: &ControlInput, out: &mut ControlOutput) {
+        match self {
+            AnyController::Plain(c) => c.step(input, out),
+            AnyController::Kinetostatic(c) => c.step(input, out),
+        }
+    }
+}
+
+/// Shared by both laws: the wheel angle integrator and the command at a pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct WheelIntegrator {
+    pub phi: Vector3,
+    pub phi_dot: Vector3,
+    pub started: bool,
+}
+
+impl WheelIntegrator {
+    pub fn new() -> Self {
+        Self {
+            phi: Vector3::zeros(),
+            phi_dot: Vector3::zeros(),
+            started: false,
+        }
+    }
+
+    /// Advances the wheel angles to the new rate by the trapezoidal rule (exact for the
+    /// piecewise-linear rate between ticks); the first call only records the rate.
+    pub fn advance(&mut self, phi_dot: Vector3, dt: f64) {
+        if self.started && dt > 0.0 && dt.is_finite() {
+            self.phi += (self.phi_dot + phi_dot) * (0.5 * dt);
+        }
+        self.phi_dot = phi_dot;
+        self.started = true;
+    }
+}
+
+/// Wheel rates for an absolute sphere rate `omega` (F0) on a plate at orientation `r` that
+/// turns at `plate_omega` (F0): `φ̇ = J_w⁻¹ Rᵀ (ω − ω_plate)`.
+pub(crate) fn wheel_rates(robot: &Robot, r: &Matrix3, omega: &Vector3, plate_omega: &Vector3) -> Vector3 {
+    robot.wrist.wheel_rates(&(r.transpose() * (omega - plate_omega)))
+}
+
+/// `q` and its rate at `pose` with wheel angles `phi`, for the twist `[v; ω_plate; ω − ω_plate]`
+/// (F0). `None` when the pose cannot be evaluated.
+pub(crate) fn command_at(
+    robot: &Robot,
+    pose: &Pose,
+    phi: &Vector3,
+    v: &Vector3,
+    plate_omega: &Vector3,
+    sphere_omega: &Vector3,
+) -> Option<(Vector8, Vector8)> {
+    let ev = robot.eval(pose, &Vector3::zeros()).ok()?;
+    let q = robot.motor_coordinates_from_lengths(&ev.cables.lengths, phi);
+    let twist = crate::Twist {
+        v: *v,
+        omega: *plate_omega,
+        omega_rel: sphere_omega - plate_omega,
+    };
+    let q_dot = robot.motor_rates(&ev.w, &twist);
+    (q.iter().chain(q_dot.iter()).all(|x| x.is_finite())).then_some((q, q_dot))
+}
+
+/// The pose the support holds the plate at during an `on_support` segment: the desired
+/// position with the trajectory's held orientation.
+pub fn support_pose(sp: &Setpoint) -> Pose {
+    Pose {
+        p: sp.plate_position,
+        r: sp.plate_orientation,
+    }
+}

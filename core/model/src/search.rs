@@ -1,0 +1,328 @@
+//! The optimal-arrangement search: the static workspace `N_S` of every arrangement of an
+//! [`Enumeration`], keeping the best K.
+//!
+//! Exact speed-ups only:
+//! - plate columns `[u; (R b) × u]` are cached per (exit point, anchor point, grid point),
+//!   since every arrangement reuses the same 8 × 15 pairs;
+//! - an arrangement stops being evaluated as soon as its feasible count plus the points left
+//!   cannot reach the current K-th best (the bound only rises, and a pruned arrangement is
+//!   strictly worse than the final K-th best, so the top K are exactly those of a full search);
+//! - points are visited boundary first, where infeasibility is likeliest, so pruning bites early.
+//!
+//! Results are sorted by (N_S descending, id ascending): deterministic whatever the thread
+//! timing.
+
+use crate::arrange::Enumeration;
+use crate::kinematics::{Cables, Eval, Pose};
+use crate::robot::Robot;
+use crate::tension::{Mode, TensionSolver};
+use crate::workspace::Grid;
+use crate::{Matrix3, Matrix9x8, Vector3, Vector8, N_ANCHORS, N_CABLES};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// What to search.
+#[derive(Debug, Clone, Copy)]
+pub struct SearchOptions {
+    pub grid: Grid,
+    /// Plate orientation at which the workspace is evaluated (the paper: identity).
+    pub orientation: Matrix3,
+    pub mode: Mode,
+    pub m_ext: Vector3,
+    /// How many of the best arrangements to keep.
+    pub top_k: usize,
+    /// Stop evaluating an arrangement once it cannot enter the top K (exact).
+    pub prune: bool,
+}
+
+/// One ranked arrangement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ranked {
+    pub id: usize,
+    /// `N_S`.
+    pub feasible: usize,
+    /// `R_S`.
+    pub ratio: f64,
+}
+
+/// Outcome of a search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchResult {
+    /// Best first.
+    pub top: Vec<Ranked>,
+    /// Arrangements examined (fully or until pruned).
+    pub examined: usize,
+    /// Of those, stopped early by the bound.
+    pub pruned: usize,
+    /// Point feasibility tests carried out.
+    pub point_tests: u64,
+    /// True when stopped by the cancel flag before the end: `top` is the best so far.
+    pub cancelled: bool,
+}
+
+/// Plate columns and weight wrench for every (exit, anchor, point) at one orientation.
+struct Cache {
+    n_points: usize,
+    /// Visit order: boundary points first.
+    order: Vec<usize>,
+    /// `[u; (R b) × u]`; NaN when the cable would have zero length there.
+    cols: Vec<[f64; 6]>,
+    positions: Vec<Vector3>,
+}
+
+impl Cache {
+    fn new(robot: &Robot, grid: &Grid, r: &Matrix3) -> Self {
+        let n_points = grid.len();
+        let positions: Vec<Vector3> = (0..n_points).map(|i| grid.point(i)).collect();
+        let mut cols = vec![[f64::NAN; 6]; N_CABLES * N_ANCHORS * n_points];
+        for e in 0..N_CABLES {
+            for a in 0..N_ANCHORS {
+                let rb = r * robot.anchor_candidates[a];
+                for (j, p) in positions.iter().enumerate() {
+                    let l = robot.exit_points[e] - p - rb;
+                    let n = l.norm();
+                    if n > 1e-9 {
+                        let u = l / n;
+                        let d = rb.cross(&u);
+                        cols[(e * N_ANCHORS + a) * n_points + j] = [u.x, u.y, u.z, d.x, d.y, d.z];
+                    }
+                }
+            }
+        }
+        let c = (grid.min + grid.max) / 2.0;
+        let half = (grid.max - grid.min) / 2.0;
+        let mut order: Vec<usize> = (0..n_points).collect();
+        // Normalised infinity-norm distance from the centre: 1 on the box faces.
+        let key = |i: &usize| {
+            let d = (positions[*i] - c).component_div(&half);
+            -(d.amax() * 1e6).round() as i64
+        };
+        order.sort_by_key(key);
+        Self {
+            n_points,
+            order,
+            cols,
+            positions,
+        }
+    }
+
+    fn col(&self, exit: usize, anchor: usize, j: usize) -> &[f64; 6] {
+        &self.cols[(exit * N_ANCHORS + anchor) * self.n_points + j]
+    }
+}
+
+/// Counts the feasible points of one arrangement, giving up (returning `None`) once
+/// `found + left < need`.
+#[allow(clippy::too_many_arguments)]
+fn count(
+    robot: &Robot,
+    cache: &Cache,
+    solver: &mut TensionSolver,
+    opts: &SearchOptions,
+    need: &AtomicUsize,
+    tests: &mut u64,
+) -> Option<usize> {
+    let mut eval = Eval {
+        pose: Pose {
+            p: Vector3::zeros(),
+            r: opts.orientation,
+        },
+        cables: Cables {
+            vectors: [Vector3::zeros(); N_CABLES],
+            lengths: Vector8::zeros(),
+            units: [Vector3::zeros(); N_CABLES],
+            anchors_f0: [Vector3::zeros(); N_CABLES],
+        },
+        w: Matrix9x8::zeros(),
+        w_e: robot.external_wrench(
+            &Pose {
+                p: Vector3::zeros(),
+                r: opts.orientation,
+            },
+            &opts.m_ext,
+        ),
+    };
+    let sw = opts.orientation * robot.wrist_block;
+    eval.w.fixed_rows_mut::<3>(6).copy_from(&sw);
+    let n = cache.n_points;
+    let mut found = 0usize;
+    for (done, &j) in cache.order.iter().enumerate() {
+        if opts.prune && found + (n - done) < need.load(Ordering::Relaxed) {
+            return None;
+        }
+        let mut ok = true;
+        for i in 0..N_CABLES {
+            let c = cache.col(robot.arrangement.exit[i], robot.arrangement.anchor[i], j);
+            if c[0].is_nan() {
+                ok = false;
+                break;
+            }
+            for (k, v) in c.iter().enumerate() {
+                eval.w[(k, i)] = *v;
+            }
+        }
+        if !ok {
+            continue;
+        }
+        eval.pose.p = cache.positions[j];
+        *tests += 1;
+        if solver.is_feasible(robot, &eval, opts.mode) {
+            found += 1;
+        }
+    }
+    Some(found)
+}
+
+/// Searches the arrangements `ids` of `enumeration`. `progress` gets the number of
+/// arrangements finished since its last call; `cancel` stops the search between
+/// arrangements, keeping the best so far.
+pub fn search(
+    robot: &Robot,
+    enumeration: &Enumeration,
+    ids: std::ops::Range<usize>,
+    opts: &SearchOptions,
+    progress: &(dyn Fn(u64) + Sync),
+    cancel: &AtomicBool,
+) -> SearchResult {
+    let cache = Cache::new(robot, &opts.grid, &opts.orientation);
+    let k = opts.top_k.max(1);
+    let need = AtomicUsize::new(0);
+    let top: Mutex<Vec<Ranked>> = Mutex::new(Vec::with_capacity(k + 1));
+    let examined = AtomicUsize::new(0);
+    let pruned = AtomicUsize::new(0);
+    let tests = AtomicU64::new(0);
+    let points = cache.n_points as f64;
+    let chunk = 64usize;
+    let starts: Vec<usize> = ids.clone().step_by(chunk).collect();
+    starts.par_iter().for_each_init(
+        || TensionSolver::new(robot),
+        |solver, &start| {
+            if cancel.load(Ordering::Relaxed) {
+                return;
+            }
+            let mut my_tests = 0u64;
+            let end = (start + chunk).min(ids.end);
+            for id in start..end {
+                let Ok(r) = robot.with_arrangement(enumeration.arrangement(id)) else {
+                    examined.fetch_add(1, Ordering::Relaxed);
+                    continue;
+                };
+                match count(&r, &cache, solver, opts, &need, &mut my_tests) {
+                    None => {
+                        pruned.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Some(found) => {
+                        let mut t = top.lock().expect("no panics while holding the lock");
+                        let cand = Ranked {
+                            id,
+                            feasible: found,
+                            ratio: found as f64 / points,
+                        };
+                        t.push(cand);
+                        t.sort_by(|a, b| b.feasible.cmp(&a.feasible).then(a.id.cmp(&b.id)));
+                        t.truncate(k);
+                        if t.len() == k {
+                            need.store(t[k - 1].feasible, Ordering::Relaxed);
+                        }
+                    }
+                }
+                examined.fetch_add(1, Ordering::Relaxed);
+            }
+            tests.fetch_add(my_tests, Ordering::Relaxed);
+            progress((end - start) as u64);
+        },
+    );
+    let top = top.into_inner().expect("no poisoned lock");
+    SearchResult {
+        top,
+        examined: examined.into_inner(),
+        pruned: pruned.into_inner(),
+        point_tests: tests.into_inner(),
+        cancelled: cancel.load(Ordering::Relaxed),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arrange::SingleSet;
+    use crate::workspace::count_feasible;
+
+    fn opts(robot: &Robot, n: usize, k: usize, prune: bool) -> SearchOptions {
+        SearchOptions {
+            grid: Grid::of(robot, [n, n, n]),
+            orientation: Matrix3::identity(),
+            mode: Mode::Plate,
+            m_ext: Vector3::zeros(),
+            top_k: k,
+            prune,
+        }
+    }
+
+    /// The search (cache, pruning, parallel) equals brute force — a fresh robot per
+    /// arrangement and a plain count of its workspace — over all 120,960 arrangements of
+    /// the reduced set on a small grid.
+    #[test]
+    fn search_equals_brute_force_on_a_small_grid() {
+        let robot = Robot::default_robot();
+        let e = Enumeration::new(&robot, SingleSet::Reduced);
+        let o = opts(&robot, 2, 5, true);
+        let cancel = AtomicBool::new(false);
+        let mut brute: Vec<Ranked> = (0..e.len())
+            .into_par_iter()
+            .map(|id| {
+                let r = robot.with_arrangement(e.arrangement(id)).unwrap();
+                let f = count_feasible(&r, &o.grid, &o.orientation, o.mode, &o.m_ext);
+                Ranked {
+                    id,
+                    feasible: f,
+                    ratio: f as f64 / o.grid.len() as f64,
+                }
+            })
+            .collect();
+        brute.sort_by(|a, b| b.feasible.cmp(&a.feasible).then(a.id.cmp(&b.id)));
+        brute.truncate(5);
+        let got = search(&robot, &e, 0..e.len(), &o, &|_| {}, &cancel);
+        assert_eq!(got.top, brute);
+        assert_eq!(got.examined, e.len());
+        assert!(brute[0].feasible > 0, "the small grid should have some workspace");
+    }
+
+    #[test]
+    fn pruning_changes_nothing() {
+        let robot = Robot::default_robot();
+        let e = Enumeration::new(&robot, SingleSet::Reduced);
+        let cancel = AtomicBool::new(false);
+        let range = 40_320..40_320 + 3_000;
+        let a = search(
+            &robot,
+            &e,
+            range.clone(),
+            &opts(&robot, 3, 4, true),
+            &|_| {},
+            &cancel,
+        );
+        let b = search(&robot, &e, range, &opts(&robot, 3, 4, false), &|_| {}, &cancel);
+        assert_eq!(a.top, b.top);
+        assert_eq!(a.examined, 3_000);
+        assert!(a.point_tests <= b.point_tests);
+    }
+
+    #[test]
+    fn cancel_keeps_best_so_far() {
+        let robot = Robot::default_robot();
+        let e = Enumeration::new(&robot, SingleSet::Reduced);
+        let cancel = AtomicBool::new(true);
+        let r = search(
+            &robot,
+            &e,
+            0..e.len(),
+            &opts(&robot, 2, 3, true),
+            &|_| {},
+            &cancel,
+        );
+        assert!(r.cancelled);
+        assert!(r.examined < e.len());
+    }
+}

@@ -1,0 +1,228 @@
+//! Service names under a robot-name prefix, and test isolation.
+//!
+//! Every stream of one robot lives under `cdpr/<robot>/`, so two robots (or a simulated and
+//! a real one) on one host never see each other's messages, and a recorder can subscribe to
+//! all streams of a robot from its name alone.
+
+use core::sync::atomic::{AtomicU32, Ordering};
+
+use iceoryx2::config::Config;
+use iceoryx2::prelude::{ipc, FileName, SemanticString, ServiceName};
+
+use crate::text::check_id;
+use crate::{DriveFeedback, DriveSetpoint, Event, OperatorCommand, Telemetry};
+
+/// Longest accepted robot name, in bytes. Keeps `cdpr/<robot>/<stream>` far below
+/// iceoryx2's 255-byte service-name limit.
+pub const MAX_ROBOT_NAME_LEN: usize = 64;
+
+/// Longest accepted [`isolated_config`] tag: the prefix becomes part of every shared-memory
+/// file name, whose length the OS bounds.
+const MAX_TAG_LEN: usize = 24;
+
+/// A robot name, id or tag that is not `[A-Za-z0-9_-]`, is empty, or is too long.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum NameError {
+    /// The name is empty.
+    #[error("{what} is empty")]
+    Empty {
+        /// What was being named, e.g. `"robot name"`.
+        what: &'static str,
+    },
+    /// The name is longer than allowed.
+    #[error("{what} is {len} bytes long, at most {max} allowed")]
+    TooLong {
+        /// What was being named.
+        what: &'static str,
+        /// Its length in bytes.
+        len: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// The name has a character outside `[A-Za-z0-9_-]`.
+    #[error("{what} has {ch:?} at byte {index}; only A-Z, a-z, 0-9, '_' and '-' are allowed")]
+    InvalidChar {
+        /// What was being named.
+        what: &'static str,
+        /// The offending character.
+        ch: char,
+        /// Its byte index.
+        index: usize,
+    },
+}
+
+/// The five streams of a robot. Discriminants index [`ServiceNames`]' table and follow
+/// [`Stream::ALL`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stream {
+    /// Operator commands, bridge/TUI → core ([`OperatorCommand`]).
+    Command = 0,
+    /// Motor setpoints, core → drive ([`DriveSetpoint`]).
+    Setpoint = 1,
+    /// Motor feedback, drive → core ([`DriveFeedback`]).
+    Feedback = 2,
+    /// State for displays and recording, core → everyone ([`Telemetry`]).
+    Telemetry = 3,
+    /// Discrete happenings, core → everyone ([`Event`]).
+    Event = 4,
+}
+
+impl Stream {
+    /// All streams, in the order above.
+    pub const ALL: [Stream; 5] = [
+        Stream::Command,
+        Stream::Setpoint,
+        Stream::Feedback,
+        Stream::Telemetry,
+        Stream::Event,
+    ];
+
+    /// The last path element of the service name.
+    pub const fn suffix(self) -> &'static str {
+        match self {
+            Stream::Command => "command",
+            Stream::Setpoint => "setpoint",
+            Stream::Feedback => "feedback",
+            Stream::Telemetry => "telemetry",
+            Stream::Event => "event",
+        }
+    }
+
+    /// The versioned type name of the payload the stream carries.
+    pub const fn type_name(self) -> &'static str {
+        match self {
+            Stream::Command => OperatorCommand::TYPE_NAME,
+            Stream::Setpoint => DriveSetpoint::TYPE_NAME,
+            Stream::Feedback => DriveFeedback::TYPE_NAME,
+            Stream::Telemetry => Telemetry::TYPE_NAME,
+            Stream::Event => Event::TYPE_NAME,
+        }
+    }
+}
+
+/// The iceoryx2 service names of one robot: `cdpr/<robot>/command`, `/setpoint`,
+/// `/feedback`, `/telemetry`, `/event`. Each is a publish-subscribe service; a process
+/// that wants to be woken may also open an event service of the *same* name (iceoryx2
+/// keys services by name and messaging pattern, so the two coexist).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServiceNames {
+    robot: String,
+    names: [ServiceName; 5],
+}
+
+impl ServiceNames {
+    /// The names for `robot`, which must be 1 to [`MAX_ROBOT_NAME_LEN`] bytes of
+    /// `[A-Za-z0-9_-]`.
+    pub fn new(robot: &str) -> Result<Self, NameError> {
+        check_id("robot name", robot, MAX_ROBOT_NAME_LEN)?;
+        let names = Stream::ALL.map(|s| {
+            ServiceName::new(&format!("cdpr/{robot}/{}", s.suffix()))
+                .expect("a checked robot name always makes a valid, short service name")
+        });
+        Ok(Self {
+            robot: robot.to_owned(),
+            names,
+        })
+    }
+
+    /// The robot name the names were made from.
+    pub fn robot(&self) -> &str {
+        &self.robot
+    }
+
+    /// The service name of `stream`.
+    pub fn get(&self, stream: Stream) -> &ServiceName {
+        &self.names[stream as usize]
+    }
+
+    /// `cdpr/<robot>/command`.
+    pub fn command(&self) -> &ServiceName {
+        self.get(Stream::Command)
+    }
+
+    /// `cdpr/<robot>/setpoint`.
+    pub fn setpoint(&self) -> &ServiceName {
+        self.get(Stream::Setpoint)
+    }
+
+    /// `cdpr/<robot>/feedback`.
+    pub fn feedback(&self) -> &ServiceName {
+        self.get(Stream::Feedback)
+    }
+
+    /// `cdpr/<robot>/telemetry`.
+    pub fn telemetry(&self) -> &ServiceName {
+        self.get(Stream::Telemetry)
+    }
+
+    /// `cdpr/<robot>/event`.
+    pub fn event(&self) -> &ServiceName {
+        self.get(Stream::Event)
+    }
+}
+
+/// An iceoryx2 config whose resources cannot collide with any other process's or test's.
+///
+/// iceoryx2 services are global to the host: two tests that open `cdpr/sim/telemetry` at
+/// once would talk to each other, and a test whose payload differs from a stale service's
+/// gets `IncompatibleTypes`. Every file and shared-memory segment iceoryx2 creates is named
+/// with `config.global.prefix`, so a unique prefix is a private namespace. The prefix is
+/// `cdpr_<tag>_<pid>_<n>_`, with `n` counting calls in this process: parallel test
+/// binaries differ by pid, parallel tests in one binary by `n`. Pass the same config to
+/// every node that must talk to each other: `NodeBuilder::new().config(&config)` (the
+/// returned guard derefs to [`Config`]).
+///
+/// Starting from `Config::default()` rather than the global config also means no config
+/// file is looked up, so the "no config file" warning is not printed.
+///
+/// `tag` (1 to 24 bytes of `[A-Za-z0-9_-]`) only makes leftovers recognisable, e.g. after a
+/// crashed test: `ls /dev/shm | grep cdpr_<tag>`.
+pub fn isolated_config(tag: &str) -> Result<IsolatedConfig, NameError> {
+    static CALLS: AtomicU32 = AtomicU32::new(0);
+    check_id("isolation tag", tag, MAX_TAG_LEN)?;
+    let n = CALLS.fetch_add(1, Ordering::Relaxed);
+    let prefix = format!("cdpr_{tag}_{}_{n}_", std::process::id());
+    let mut config = Config::default();
+    config.global.prefix =
+        FileName::new(prefix.as_bytes()).expect("a checked tag always makes a valid file name");
+    Ok(IsolatedConfig { config })
+}
+
+/// The config made by [`isolated_config`]; derefs to [`Config`].
+///
+/// Why a guard and not a bare `Config`: iceoryx2 keeps one 16-byte "global management"
+/// shared-memory segment per prefix (`/dev/shm/<prefix>..._node.<version>.global_mgmt`) and
+/// never removes it, since other processes of the same prefix may still use it. With a
+/// fresh prefix per test that would leave a file behind on every test run, so the guard
+/// removes it on drop. That is sound because nothing else can use this prefix: it contains
+/// this process's id and a per-process counter. Nodes still alive at that point keep
+/// working (the segment is only read while a node is being created); a node created from a
+/// clone of the config after the drop re-creates the segment and merely leaks it again.
+#[derive(Debug)]
+pub struct IsolatedConfig {
+    config: Config,
+}
+
+impl IsolatedConfig {
+    /// The underlying config.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+}
+
+impl core::ops::Deref for IsolatedConfig {
+    type Target = Config;
+    fn deref(&self) -> &Config {
+        &self.config
+    }
+}
+
+impl Drop for IsolatedConfig {
+    fn drop(&mut self) {
+        // SAFETY: the prefix is unique to this guard (pid + counter), so no other process
+        // uses this iceoryx2 domain; see the type's docs for nodes of this process.
+        // `testing::remove_global_mgmt_segment` is iceoryx2's own (doc-hidden) test cleanup;
+        // `tests/ipc.rs` checks that it still removes the segment.
+        let _ = unsafe { iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&self.config) };
+    }
+}

@@ -1,0 +1,111 @@
+//! Argument pieces shared by several subcommands: the robot config and vector parsing.
+
+use anyhow::{bail, Context, Result};
+use cdpr_model::Robot;
+use std::path::PathBuf;
+
+/// `--config F`: a robot config file; the embedded `configs/creator.toml` when absent.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ConfigArg {
+    /// Robot config (TOML). Default: the embedded configs/creator.toml.
+    #[arg(long, short = 'c', value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}
+
+impl ConfigArg {
+    pub fn load(&self) -> Result<Robot> {
+        match &self.config {
+            Some(p) => Ok(Robot::load(p)?),
+            None => Ok(Robot::default_robot()),
+        }
+    }
+
+    /// The robot and the config text it came from (to rewrite it).
+    pub fn load_with_text(&self) -> Result<(Robot, String)> {
+        match &self.config {
+            Some(p) => {
+                let text =
+                    std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
+                Ok((Robot::from_toml_str(&text, &p.display().to_string())?, text))
+            }
+            None => Ok((
+                Robot::default_robot(),
+                cdpr_model::config::DEFAULT_CONFIG_TOML.to_string(),
+            )),
+        }
+    }
+}
+
+/// Parses `N` comma-separated finite numbers, e.g. `1.5,2,-0.3`.
+pub fn parse_floats<const N: usize>(s: &str, what: &str) -> Result<[f64; N]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != N {
+        bail!(
+            "{what}: expected {N} comma-separated numbers, got {} in `{s}`",
+            parts.len()
+        );
+    }
+    let mut out = [0.0; N];
+    for (i, p) in parts.iter().enumerate() {
+        let v: f64 = p
+            .parse()
+            .with_context(|| format!("{what}: `{p}` is not a number"))?;
+        if !v.is_finite() {
+            bail!("{what}: `{p}` is not a finite number");
+        }
+        out[i] = v;
+    }
+    Ok(out)
+}
+
+/// Parses `N` comma-separated positive integers, e.g. a grid `10,10,10`.
+pub fn parse_counts<const N: usize>(s: &str, what: &str) -> Result<[usize; N]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != N {
+        bail!(
+            "{what}: expected {N} comma-separated integers, got {} in `{s}`",
+            parts.len()
+        );
+    }
+    let mut out = [0; N];
+    for (i, p) in parts.iter().enumerate() {
+        let v: usize = p
+            .parse()
+            .with_context(|| format!("{what}: `{p}` is not a non-negative integer"))?;
+        if v == 0 {
+            bail!("{what}: every value must be at least 1");
+        }
+        out[i] = v;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats() {
+        assert_eq!(parse_floats::<3>("1, -2.5,3e-1", "p").unwrap(), [1.0, -2.5, 0.3]);
+        assert!(parse_floats::<3>("1,2", "p")
+            .unwrap_err()
+            .to_string()
+            .contains("expected 3"));
+        assert!(parse_floats::<3>("1,x,2", "p")
+            .unwrap_err()
+            .to_string()
+            .contains("`x` is not a number"));
+        assert!(parse_floats::<3>("1,NaN,2", "p")
+            .unwrap_err()
+            .to_string()
+            .contains("not a finite"));
+        assert!(parse_floats::<3>("1,inf,2", "p").is_err());
+    }
+
+    #[test]
+    fn counts() {
+        assert_eq!(parse_counts::<3>("10,5,1", "g").unwrap(), [10, 5, 1]);
+        assert!(parse_counts::<3>("10,0,1", "g").is_err());
+        assert!(parse_counts::<3>("10,-1,1", "g").is_err());
+    }
+}

@@ -1,0 +1,9 @@
+//! One module per subcommand: turn arguments into library calls and results into text.
+
+pub mod arrange;
+pub mod equilibrium;
+pub mod fmt;
+pub mod pose;
+pub mod progress;
+pub mod simulate;
+pub mod workspace;

@@ -1,0 +1,193 @@
+//! `cdpr workspace`: the static workspace on a grid, as numbers, CSV, JSON and a picture.
+
+use crate::args::{parse_counts, parse_floats, ConfigArg};
+use anyhow::{Context, Result};
+use cdpr_model::rotation::rot_rpy;
+use cdpr_model::tension::{Method, Mode};
+use cdpr_model::workspace::{evaluate, Grid, PointResult, Summary};
+use cdpr_model::{Matrix3, Robot, Vector3};
+use serde_json::json;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub struct WorkspaceArgs {
+    #[command(flatten)]
+    pub config: ConfigArg,
+    /// Grid intervals `n_x,n_y,n_z` ((n+1) points per axis). Default: the config's.
+    #[arg(long, value_name = "NX,NY,NZ")]
+    pub grid: Option<String>,
+    /// `plate`: the six plate rows (sphere moment free); `full`: all nine rows.
+    #[arg(long, default_value = "plate")]
+    pub mode: Mode,
+    /// Tension distribution method.
+    #[arg(long, default_value = "min-norm")]
+    pub method: Method,
+    /// Plate orientation roll,pitch,yaw in DEGREES.
+    #[arg(
+        long,
+        value_name = "R,P,Y",
+        allow_hyphen_values = true,
+        default_value = "0,0,0"
+    )]
+    pub rpy: String,
+    /// Folder for workspace.csv, summary.json and workspace.png.
+    #[arg(long, value_name = "DIR", default_value = "out/workspace")]
+    pub out: PathBuf,
+    /// Print the summary as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: WorkspaceArgs) -> Result<()> {
+    let robot = a.config.load()?;
+    let n = match &a.grid {
+        Some(g) => parse_counts::<3>(g, "--grid")?,
+        None => robot.grid,
+    };
+    let rpy = parse_floats::<3>(&a.rpy, "--rpy")?;
+    let r = rot_rpy(rpy[0].to_radians(), rpy[1].to_radians(), rpy[2].to_radians());
+    let grid = Grid::of(&robot, n);
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+
+    let bar = crate::cmd::progress::bar(grid.len() as u64, "points");
+    let start = std::time::Instant::now();
+    let mut points: Vec<PointResult> = Vec::with_capacity(grid.len());
+    let summary = evaluate(&robot, &grid, &r, a.mode, a.method, &Vector3::zeros(), |p| {
+        points.push(*p);
+        if p.index % 64 == 0 {
+            bar.set_position(p.index as u64);
+        }
+    });
+    bar.finish_and_clear();
+    let elapsed = start.elapsed().as_secs_f64();
+
+    let csv = a.out.join("workspace.csv");
+    write_csv(&csv, &points)?;
+    let png = a.out.join("workspace.png");
+    let title = format!(
+        "{}: static workspace, {} mode, rpy ({}, {}, {}) deg",
+        robot.name, a.mode, rpy[0], rpy[1], rpy[2]
+    );
+    plot(&robot, &png, &title, &points)?;
+    let doc = summary_json(&robot, &a, &grid, &summary, elapsed, &r);
+    let js = a.out.join("summary.json");
+    std::fs::write(&js, serde_json::to_string_pretty(&doc)?)
+        .with_context(|| format!("writing {}", js.display()))?;
+
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        println!("robot {} ({} mode, {} method)", robot.name, a.mode, a.method);
+        println!(
+            "grid {}x{}x{} intervals = {} points over [{:.2}, {:.2}] x [{:.2}, {:.2}] x [{:.2}, {:.2}] m",
+            n[0],
+            n[1],
+            n[2],
+            grid.len(),
+            grid.min.x,
+            grid.max.x,
+            grid.min.y,
+            grid.max.y,
+            grid.min.z,
+            grid.max.z
+        );
+        println!("N_S = {} feasible points", summary.feasible);
+        println!("R_S = {:.2} %", 100.0 * summary.ratio);
+        if summary.feasible > 0 {
+            println!(
+                "capacity margin (best distance to the tension limits): {:.2} .. {:.2} N",
+                summary.margin_min, summary.margin_max
+            );
+        }
+        println!(
+            "took {:.3} s; wrote {}, {}, {}",
+            elapsed,
+            csv.display(),
+            js.display(),
+            png.display()
+        );
+    }
+    Ok(())
+}
+
+fn summary_json(
+    robot: &Robot,
+    a: &WorkspaceArgs,
+    grid: &Grid,
+    s: &Summary,
+    elapsed: f64,
+    r: &Matrix3,
+) -> serde_json::Value {
+    json!({
+        "robot": robot.name,
+        "mode": a.mode.as_str(),
+        "method": a.method.to_string(),
+        "grid": grid.n,
+        "bounds": [[grid.min.x, grid.min.y, grid.min.z], [grid.max.x, grid.max.y, grid.max.z]],
+        "rotation": crate::cmd::fmt::rows(r),
+        "points": s.points,
+        "n_s": s.feasible,
+        "r_s": s.ratio,
+        "capacity_margin_min": if s.feasible > 0 { json!(s.margin_min) } else { json!(null) },
+        "capacity_margin_max": if s.feasible > 0 { json!(s.margin_max) } else { json!(null) },
+        "tension_limits": [robot.t_min, robot.t_max],
+        "seconds": elapsed,
+    })
+}
+
+pub fn write_csv(path: &Path, points: &[PointResult]) -> Result<()> {
+    let f = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut w = std::io::BufWriter::new(f);
+    writeln!(
+        w,
+        "index,x,y,z,feasible,capacity_margin,margin,residual,t1,t2,t3,t4,t5,t6,t7,t8"
+    )?;
+    for p in points {
+        write!(
+            w,
+            "{},{},{},{},",
+            p.index, p.position.x, p.position.y, p.position.z
+        )?;
+        let cap = p.capacity.map(|c| c.to_string()).unwrap_or_default();
+        match &p.tension {
+            Some(t) => {
+                write!(w, "{},{cap},{},{}", u8::from(t.feasible), t.margin, t.residual)?;
+                for i in 0..8 {
+                    if t.feasible {
+                        write!(w, ",{}", t.tensions[i])?;
+                    } else {
+                        write!(w, ",")?;
+                    }
+                }
+            }
+            None => write!(w, "0,,,,,,,,,,,")?,
+        }
+        writeln!(w)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// The workspace picture, feasible points coloured by capacity margin.
+pub fn plot(robot: &Robot, png: &Path, title: &str, points: &[PointResult]) -> Result<()> {
+    let pts: Vec<cdpr_plot::WorkspacePoint> = points
+        .iter()
+        .map(|p| cdpr_plot::WorkspacePoint {
+            p: [p.position.x, p.position.y, p.position.z],
+            feasible: p.feasible(),
+            value: p.capacity.unwrap_or(f64::NAN),
+        })
+        .collect();
+    let exits: Vec<[f64; 3]> = robot.exit_points.iter().map(|e| [e.x, e.y, e.z]).collect();
+    cdpr_plot::workspace_png(
+        png,
+        title,
+        &pts,
+        robot.workspace_min.into(),
+        robot.workspace_max.into(),
+        &exits,
+        "capacity margin (N)",
+    )?;
+    Ok(())
+}

@@ -1,0 +1,58 @@
+//! `cdpr`: one command for the whole system. Argument parsing and dispatch only; the
+//! work lives in the library crates (`cdpr-model`, ...).
+
+mod args;
+mod cmd;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "cdpr",
+    version,
+    about = "Teleoperation middleware for a cable-driven parallel robot with a spherical wrist"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Everything the model says about one plate pose: lengths, W, wrench, J_w, q, theta_e.
+    Pose(cmd::pose::PoseArgs),
+    /// The static workspace on a grid: R_S, N_S, CSV, JSON and PNG.
+    Workspace(cmd::workspace::WorkspaceArgs),
+    /// Search the cable arrangements for the largest static workspace.
+    Arrange(cmd::arrange::ArrangeArgs),
+    /// Run a trajectory through a controller and the simulated plant: CSV, JSON and PNG.
+    Simulate(cmd::simulate::SimulateArgs),
+}
+
+fn main() -> std::process::ExitCode {
+    init_tracing();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Pose(a) => cmd::pose::run(a),
+        Command::Workspace(a) => cmd::workspace::run(a),
+        Command::Arrange(a) => cmd::arrange::run(a),
+        Command::Simulate(a) => cmd::simulate::run(a),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+/// Logs go to stderr (stdout is for results, human or `--json`); `RUST_LOG` filters them.
+fn init_tracing() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
+}
