@@ -116,3 +116,52 @@ fn arrange_finds_and_writes_the_best_arrangement() {
     assert!(text.contains("Arrangement found by `cdpr arrange"));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn equilibrium_workspace_counts_stable_confirmed_points() {
+    let out = tmp("eqws");
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/lifting-loops.toml");
+    let o = cdpr(&[
+        "workspace",
+        "--mode",
+        "equilibrium",
+        "--config",
+        cfg,
+        "--grid",
+        "2,2,2",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["mode"], "equilibrium");
+    assert_eq!(j["points"], 27);
+    let n_s = j["n_s"].as_u64().unwrap();
+    assert!(n_s <= j["stable"].as_u64().unwrap() && j["stable"].as_u64() <= j["balanced"].as_u64());
+    let csv = std::fs::read_to_string(out.join("workspace.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 27);
+    // feasible = stable and confirmed; feasible rows carry a tilt.
+    for r in &rows {
+        if r[4] == "1" {
+            assert_eq!((r[7], r[8]), ("1", "1"));
+            assert!(r[5].parse::<f64>().unwrap() >= 0.0);
+        }
+    }
+    assert_eq!(rows.iter().filter(|r| r[4] == "1").count() as u64, n_s);
+    let bad = cdpr(&[
+        "workspace",
+        "--mode",
+        "equilibrium",
+        "--max-tilt",
+        "0",
+        "--grid",
+        "1,1,1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--max-tilt"));
+    let _ = std::fs::remove_dir_all(&out);
+}

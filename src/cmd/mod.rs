@@ -2,6 +2,7 @@
 
 pub mod arrange;
 pub mod equilibrium;
+pub mod equilibrium_ws;
 pub mod fmt;
 pub mod pose;
 pub mod progress;

@@ -17,9 +17,14 @@ pub struct WorkspaceArgs {
     /// Grid intervals `n_x,n_y,n_z` ((n+1) points per axis). Default: the config's.
     #[arg(long, value_name = "NX,NY,NZ")]
     pub grid: Option<String>,
-    /// `plate`: the six plate rows (sphere moment free); `full`: all nine rows.
+    /// `plate`: the six plate rows (sphere moment free) at the given orientation; `full`: all
+    /// nine rows; `equilibrium`: orientation free, a stable equilibrium in bounds must exist
+    /// (coloured by its least tilt).
     #[arg(long, default_value = "plate")]
-    pub mode: Mode,
+    pub mode: WsMode,
+    /// Equilibrium mode: the largest tilt theta_e (DEGREES) a point may need.
+    #[arg(long, value_name = "DEG", default_value_t = 180.0)]
+    pub max_tilt: f64,
     /// Tension distribution method.
     #[arg(long, default_value = "min-norm")]
     pub method: Method,
@@ -39,8 +44,32 @@ pub struct WorkspaceArgs {
     pub json: bool,
 }
 
+/// Which workspace: the paper's (fixed orientation, a tension mode) or the physical one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WsMode {
+    Tension(Mode),
+    Equilibrium,
+}
+
+impl std::str::FromStr for WsMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "equilibrium" => Ok(Self::Equilibrium),
+            other => other
+                .parse::<Mode>()
+                .map(Self::Tension)
+                .map_err(|_| format!("unknown mode `{other}` (expected plate, full or equilibrium)")),
+        }
+    }
+}
+
 pub fn run(a: WorkspaceArgs) -> Result<()> {
     let robot = a.config.load()?;
+    let mode = match a.mode {
+        WsMode::Tension(m) => m,
+        WsMode::Equilibrium => return crate::cmd::equilibrium_ws::run(&a, &robot),
+    };
     let n = match &a.grid {
         Some(g) => parse_counts::<3>(g, "--grid")?,
         None => robot.grid,
@@ -53,7 +82,7 @@ pub fn run(a: WorkspaceArgs) -> Result<()> {
     let bar = crate::cmd::progress::bar(grid.len() as u64, "points");
     let start = std::time::Instant::now();
     let mut points: Vec<PointResult> = Vec::with_capacity(grid.len());
-    let summary = evaluate(&robot, &grid, &r, a.mode, a.method, &Vector3::zeros(), |p| {
+    let summary = evaluate(&robot, &grid, &r, mode, a.method, &Vector3::zeros(), |p| {
         points.push(*p);
         if p.index % 64 == 0 {
             bar.set_position(p.index as u64);
@@ -67,10 +96,10 @@ pub fn run(a: WorkspaceArgs) -> Result<()> {
     let png = a.out.join("workspace.png");
     let title = format!(
         "{}: static workspace, {} mode, rpy ({}, {}, {}) deg",
-        robot.name, a.mode, rpy[0], rpy[1], rpy[2]
+        robot.name, mode, rpy[0], rpy[1], rpy[2]
     );
     plot(&robot, &png, &title, &points)?;
-    let doc = summary_json(&robot, &a, &grid, &summary, elapsed, &r);
+    let doc = summary_json(&robot, &a, mode, &grid, &summary, elapsed, &r);
     let js = a.out.join("summary.json");
     std::fs::write(&js, serde_json::to_string_pretty(&doc)?)
         .with_context(|| format!("writing {}", js.display()))?;
@@ -78,7 +107,7 @@ pub fn run(a: WorkspaceArgs) -> Result<()> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
-        println!("robot {} ({} mode, {} method)", robot.name, a.mode, a.method);
+        println!("robot {} ({} mode, {} method)", robot.name, mode, a.method);
         println!(
             "grid {}x{}x{} intervals = {} points over [{:.2}, {:.2}] x [{:.2}, {:.2}] x [{:.2}, {:.2}] m",
             n[0],
@@ -114,6 +143,7 @@ pub fn run(a: WorkspaceArgs) -> Result<()> {
 fn summary_json(
     robot: &Robot,
     a: &WorkspaceArgs,
+    mode: Mode,
     grid: &Grid,
     s: &Summary,
     elapsed: f64,
@@ -121,7 +151,7 @@ fn summary_json(
 ) -> serde_json::Value {
     json!({
         "robot": robot.name,
-        "mode": a.mode.as_str(),
+        "mode": mode.as_str(),
         "method": a.method.to_string(),
         "grid": grid.n,
         "bounds": [[grid.min.x, grid.min.y, grid.min.z], [grid.max.x, grid.max.y, grid.max.z]],

@@ -1,0 +1,135 @@
+//! The physical static workspace (issue 9, item 3): the plate positions at which a *stable*
+//! equilibrium with tensions in bounds exists, the plate orientation left free, and the
+//! least tilt `theta_e` it needs there.
+//!
+//! The paper's workspace fixes the orientation (`R = I`) and leaves the sphere moment free
+//! (plate mode): a position counts even when the plate could never hang level there. This
+//! one asks what the under-actuated robot can really do: inverse kinetostatics finds the
+//! least-tilt equilibrium (preferring stable ones), and each accepted point is re-checked by
+//! forward kinetostatics from the motor coordinates it implies: the plate must come back to
+//! the same pose, with every cable taut and within bounds.
+
+use crate::kinematics::Pose;
+use crate::kinetostatics::{forward, inverse, ForwardOptions, Guess, InverseOptions};
+use crate::robot::Robot;
+use crate::workspace::Grid;
+use crate::{Vector3, Vector8};
+
+/// What the equilibrium workspace found at one grid point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EquilibriumPoint {
+    pub index: usize,
+    pub position: Vector3,
+    /// A stable equilibrium in bounds exists, with tilt within the limit, confirmed by
+    /// forward kinetostatics.
+    pub feasible: bool,
+    /// Least tilt found (rad); NaN when inverse kinetostatics found no equilibrium in bounds.
+    pub tilt: f64,
+    /// Inverse kinetostatics found an equilibrium in bounds (stable or not).
+    pub balanced: bool,
+    /// ... and it is stable.
+    pub stable: bool,
+    /// Forward kinetostatics from its motor coordinates returned the same pose and tensions.
+    pub confirmed: bool,
+    pub tensions: Vector8,
+    /// Smallest distance of the equilibrium's tensions to the bounds (N).
+    pub margin: f64,
+}
+
+/// Evaluates one position. `max_tilt` in radians.
+pub fn equilibrium_point(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64) -> EquilibriumPoint {
+    let phi = Vector3::zeros();
+    let m_ext = Vector3::zeros();
+    let inv = inverse(robot, p, &m_ext, &phi, None, &InverseOptions::default());
+    let mut out = EquilibriumPoint {
+        index,
+        position: *p,
+        feasible: false,
+        tilt: f64::NAN,
+        balanced: inv.feasible,
+        stable: inv.feasible && inv.stability.stable,
+        confirmed: false,
+        tensions: inv.tensions,
+        margin: f64::NAN,
+    };
+    if !inv.feasible {
+        return out;
+    }
+    out.tilt = inv.theta_e;
+    out.margin = inv
+        .tensions
+        .iter()
+        .map(|&t| (t - robot.t_min).min(robot.t_max - t))
+        .fold(f64::INFINITY, f64::min);
+    if out.stable {
+        let guess = Guess::from_pose(robot, &Pose { p: *p, r: inv.pose.r }, &phi, &m_ext);
+        let f = forward(robot, &inv.q, &m_ext, &guess, &ForwardOptions::default());
+        let tol_t = 1e-6 * robot.mass * robot.gravity;
+        out.confirmed = f.converged
+            && f.n_slack() == 0
+            && f.stability.stable
+            && (f.pose.p - p).norm() < 1e-6
+            && (f.pose.r - inv.pose.r).norm() < 1e-6
+            && (f.tensions - inv.tensions).amax() < tol_t.max(1e-6);
+    }
+    out.feasible = out.stable && out.confirmed && out.tilt <= max_tilt;
+    out
+}
+
+/// Evaluates the grid in order, handing each point to `each`; returns `N_S`.
+pub fn evaluate(robot: &Robot, grid: &Grid, max_tilt: f64, mut each: impl FnMut(&EquilibriumPoint)) -> usize {
+    let mut n = 0;
+    for i in 0..grid.len() {
+        let r = equilibrium_point(robot, i, &grid.point(i), max_tilt);
+        n += usize::from(r.feasible);
+        each(&r);
+    }
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lifting() -> Robot {
+        Robot::from_toml_str(
+            include_str!("../../../configs/lifting-loops.toml"),
+            "lifting-loops",
+        )
+        .unwrap()
+    }
+
+    /// Accepted points have stable in-bound equilibria that forward kinetostatics confirms;
+    /// the tilt bound only removes points.
+    #[test]
+    fn accepted_points_are_confirmed_and_the_tilt_bound_only_removes() {
+        let robot = lifting();
+        let grid = Grid::of(&robot, [3, 3, 3]);
+        let mut any = 0;
+        for i in 0..grid.len() {
+            let free = equilibrium_point(&robot, i, &grid.point(i), std::f64::consts::PI);
+            let tight = equilibrium_point(&robot, i, &grid.point(i), 5f64.to_radians());
+            if free.feasible {
+                any += 1;
+                assert!(free.stable && free.confirmed && free.balanced);
+                assert!(free.margin >= -1e-9, "tensions in bounds");
+            }
+            assert!(!tight.feasible || free.feasible);
+            if tight.feasible {
+                assert!(tight.tilt <= 5f64.to_radians());
+            }
+        }
+        assert!(any > 0, "the lifting-loops robot has an equilibrium workspace");
+    }
+
+    /// A position where the weight cannot be balanced at any orientation within bounds is
+    /// rejected: with t_max below what the weight needs, nothing balances.
+    #[test]
+    fn too_weak_cables_have_no_equilibrium_workspace() {
+        let mut robot = lifting();
+        robot.t_max = robot.t_min + 0.5;
+        let p = (robot.workspace_min + robot.workspace_max) / 2.0;
+        let r = equilibrium_point(&robot, 0, &p, std::f64::consts::PI);
+        assert!(!r.balanced && !r.feasible);
+    }
+}
