@@ -27,6 +27,10 @@ enum Command {
     Arrange(cmd::arrange::ArrangeArgs),
     /// Run a trajectory through a controller and the simulated plant: CSV, JSON and PNG.
     Simulate(cmd::simulate::SimulateArgs),
+    /// The real-time core loop on the iceoryx2 services (until SIGINT/SIGTERM).
+    Core(cmd::core::CoreArgs),
+    /// The plant simulator as a drive process on the iceoryx2 drive services.
+    Sim(cmd::sim::SimArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -37,6 +41,8 @@ fn main() -> std::process::ExitCode {
         Command::Workspace(a) => cmd::workspace::run(a),
         Command::Arrange(a) => cmd::arrange::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Core(a) => cmd::core::run(a),
+        Command::Sim(a) => cmd::sim::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -1,10 +1,12 @@
 //! One module per subcommand: turn arguments into library calls and results into text.
 
 pub mod arrange;
+pub mod core;
 pub mod equilibrium;
 pub mod equilibrium_ws;
 pub mod fmt;
 pub mod pose;
 pub mod progress;
+pub mod sim;
 pub mod simulate;
 pub mod workspace;

@@ -1,0 +1,129 @@
+//! What a drive process does, and the simulated one.
+//!
+//! A drive (the simulator here, or real winch electronics) implements the two drive
+//! services (`ipc::DrivePorts`): it follows the newest [`DriveSetpoint`] while its
+//! `ENABLE` flag is set, holds (brakes) where it is when the flag is clear or when no
+//! setpoint arrives, and publishes a [`DriveFeedback`] every cycle with its measured motor
+//! positions and rates (and whatever sensors it has, behind the `valid` bits). The core
+//! never knows which drive it talks to.
+
+use cdpr_model::control::{AnyController, ControlInput, ControlOutput, Controller, ControllerKind};
+use cdpr_model::kinetostatics::{ForwardOptions, Guess};
+use cdpr_model::sim::{check_start, KinetostaticPlate, Plant, PlateError};
+use cdpr_model::trajectory::Setpoint;
+use cdpr_model::{Matrix3, Robot, Vector3, Vector8};
+use cdpr_msgs::{DriveFeedback, DriveSetpoint};
+
+use crate::tick::quaternion_of;
+
+/// One drive cycle: consume the newest setpoint (if one arrived), advance by `dt`, and write
+/// the feedback. Implementations must not allocate in `step`.
+pub trait Drive {
+    fn step(&mut self, now_ns: u64, dt: f64, setpoint: Option<&DriveSetpoint>, feedback: &mut DriveFeedback);
+}
+
+/// The plant simulator (`cdpr_model::sim::Plant` with the quasi-static plate on its cables)
+/// as a drive.
+#[derive(Debug, Clone)]
+pub struct SimDrive {
+    plant: Plant<KinetostaticPlate>,
+    q_cmd: Vector8,
+    v_ff: Vector8,
+    enabled: bool,
+    last_setpoint: u32,
+    sequence: u32,
+}
+
+/// The simulator could not start at the requested pose.
+#[derive(Debug, thiserror::Error)]
+pub enum SimStartError {
+    #[error("no valid command at the home position {0:?}")]
+    Home([f64; 3]),
+    #[error("the plate cannot start there: {0}")]
+    Plate(#[from] PlateError),
+}
+
+impl SimDrive {
+    /// A simulator at rest where the core commands `home` with `controller` (so the first
+    /// setpoints do not jump), with the config's `[sim]` parameters.
+    pub fn new(robot: &Robot, home: Vector3, controller: ControllerKind) -> Result<Self, SimStartError> {
+        let mut c = AnyController::new(controller, robot);
+        let mut out = ControlOutput::at_rest(Vector8::zeros());
+        let setpoint = Setpoint {
+            t: 0.0,
+            segment: 0,
+            plate_position: home,
+            plate_velocity: Vector3::zeros(),
+            plate_acceleration: Vector3::zeros(),
+            plate_orientation: Matrix3::identity(),
+            sphere_omega: Vector3::zeros(),
+            sphere_omega_dot: Vector3::zeros(),
+            sphere_orientation_target: Matrix3::identity(),
+            on_support: false,
+        };
+        c.step(
+            &ControlInput {
+                dt: 1e-3,
+                setpoint,
+                q_measured: Vector8::zeros(),
+            },
+            &mut out,
+        );
+        if out.status == cdpr_model::control::CommandStatus::Invalid {
+            return Err(SimStartError::Home([home.x, home.y, home.z]));
+        }
+        let guess = Guess::from_pose(robot, &out.pose, &out.phi, &Vector3::zeros());
+        let plate = KinetostaticPlate::new(robot, ForwardOptions::default(), guess);
+        let plant = match Plant::new(robot, &robot.sim, plate, out.q_cmd, &Matrix3::identity()) {
+            Ok(p) => p,
+            Err(e) => match e {},
+        };
+        check_start(&plant.plate_model)?;
+        Ok(Self {
+            plant,
+            q_cmd: out.q_cmd,
+            v_ff: Vector8::zeros(),
+            enabled: false,
+            last_setpoint: 0,
+            sequence: 0,
+        })
+    }
+
+    /// The simulated plate position (truth), F0.
+    pub fn plate_position(&self) -> Vector3 {
+        self.plant.last_plate().pose.p
+    }
+}
+
+impl Drive for SimDrive {
+    fn step(&mut self, now_ns: u64, dt: f64, setpoint: Option<&DriveSetpoint>, fb: &mut DriveFeedback) {
+        if let Some(sp) = setpoint {
+            self.last_setpoint = sp.sequence;
+            self.enabled = sp.enabled();
+            if self.enabled {
+                self.q_cmd = Vector8::from_column_slice(&sp.motor_positions);
+                self.v_ff = Vector8::from_column_slice(&sp.motor_rates);
+            }
+        }
+        if !self.enabled {
+            // Brake: hold where the winches are.
+            self.q_cmd = self.plant.servos.state.q;
+            self.v_ff = Vector8::zeros();
+        }
+        let out = match self.plant.step(&self.q_cmd, &self.v_ff, dt) {
+            Ok(o) => o,
+            Err(e) => match e {},
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        fb.timestamp_ns = now_ns;
+        fb.sequence = self.sequence;
+        fb.setpoint_sequence = self.last_setpoint;
+        fb.valid = DriveFeedback::IMU_GYRO | DriveFeedback::IMU_ACCEL | DriveFeedback::IMU_ORIENTATION;
+        fb.fault = 0;
+        fb.motor_positions.copy_from_slice(out.q_measured.as_slice());
+        fb.motor_rates.copy_from_slice(out.servo.q_dot.as_slice());
+        fb.imu_gyro = [out.imu.gyro.x, out.imu.gyro.y, out.imu.gyro.z];
+        fb.imu_accel = [out.imu.accel.x, out.imu.accel.y, out.imu.accel.z];
+        fb.imu_orientation = quaternion_of(&out.imu.orientation);
+    }
+}

@@ -1,0 +1,111 @@
+//! The two processes' loops: `cdpr core` and `cdpr sim`. They only move payloads between
+//! the ports and the pure parts ([`CoreTick`], [`Drive`]) on a clock, and stop cleanly on
+//! SIGINT/SIGTERM (iceoryx2's `node.wait` reports them).
+
+use std::time::{Duration, Instant};
+
+use cdpr_model::Robot;
+use cdpr_msgs::{DriveFeedback, DriveSetpoint, OperatorCommand, ServiceNames};
+use iceoryx2::config::Config;
+
+use crate::drive::Drive;
+use crate::ipc::{node, wait, CorePorts, DrivePorts, IpcError, PORT_SETTINGS};
+use crate::tick::{CoreTick, TickConfig, TickInputs, TickOutputs};
+
+/// Sleeps until `next` (advanced by `period` each call, reset when late); false on a
+/// termination request.
+fn pace(
+    node: &iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
+    next: &mut Instant,
+    period: Duration,
+) -> bool {
+    *next += period;
+    let now = Instant::now();
+    if *next < now {
+        *next = now;
+    }
+    wait(node, *next - now)
+}
+
+/// Runs the core until SIGINT/SIGTERM. Returns the number of ticks run.
+pub fn run_core(
+    robot: &Robot,
+    cfg: TickConfig,
+    names: &ServiceNames,
+    config: &Config,
+) -> Result<u64, IpcError> {
+    let node = node("cdpr-core", config)?;
+    let ports = CorePorts::open(&node, names)?;
+    let mut tick = CoreTick::new(robot, cfg);
+    let mut out = TickOutputs::default();
+    let mut commands = [OperatorCommand::default(); PORT_SETTINGS.command_buffer];
+    let mut feedback: Option<DriveFeedback> = None;
+    let period = Duration::from_nanos(cfg.period_ns);
+    let t0 = Instant::now();
+    let mut next = t0;
+    let mut last_compute = 0u64;
+    let mut ticks = 0u64;
+    tracing::info!(robot = names.robot(), period_ns = cfg.period_ns, "core running");
+    loop {
+        let start = Instant::now();
+        let now_ns = (start - t0).as_nanos() as u64;
+        let n = ports.receive_commands(&mut commands)?;
+        ports.receive_feedback(&mut feedback)?;
+        let inputs = TickInputs {
+            commands: &commands[..n],
+            feedback: feedback.as_ref(),
+            last_compute_ns: last_compute,
+        };
+        tick.step(now_ns, &inputs, &mut out);
+        ports.publish(&out)?;
+        last_compute = start.elapsed().as_nanos() as u64;
+        ticks += 1;
+        if !pace(&node, &mut next, period) {
+            break;
+        }
+    }
+    tracing::info!(ticks, "core stopped");
+    Ok(ticks)
+}
+
+/// Runs a drive at `rate_hz` until SIGINT/SIGTERM. Returns the number of cycles run.
+pub fn run_drive(
+    drive: &mut impl Drive,
+    rate_hz: f64,
+    names: &ServiceNames,
+    config: &Config,
+) -> Result<u64, IpcError> {
+    let node = node("cdpr-drive", config)?;
+    let ports = DrivePorts::open(&node, names)?;
+    let mut setpoint: Option<DriveSetpoint> = None;
+    let mut feedback = DriveFeedback::default();
+    let period = Duration::from_secs_f64(1.0 / rate_hz);
+    let t0 = Instant::now();
+    let mut next = t0;
+    let mut last = t0;
+    let mut cycles = 0u64;
+    tracing::info!(robot = names.robot(), "drive running");
+    loop {
+        let now = Instant::now();
+        let dt = if cycles == 0 {
+            period.as_secs_f64()
+        } else {
+            (now - last).as_secs_f64()
+        };
+        last = now;
+        let fresh = ports.receive_setpoint(&mut setpoint)?;
+        drive.step(
+            (now - t0).as_nanos() as u64,
+            dt,
+            if fresh { setpoint.as_ref() } else { None },
+            &mut feedback,
+        );
+        ports.publish_feedback(&feedback)?;
+        cycles += 1;
+        if !pace(&node, &mut next, period) {
+            break;
+        }
+    }
+    tracing::info!(cycles, "drive stopped");
+    Ok(cycles)
+}

@@ -1,0 +1,582 @@
+//! [`CoreTick`]: one tick of the core loop (issue 5, item 2) from plain data to plain data.
+//!
+//! No transport, no clock, no allocation: the loop hands in the injected clock `now_ns`, the
+//! commands that arrived since the last tick and the newest drive feedback
+//! ([`TickInputs`]), and reads back the drive setpoint, the telemetry sample and the events
+//! of the tick ([`TickOutputs`], overwritten in place). Everything the tick needs (a robot
+//! clone, the controller, the solvers' warm starts) is made once in [`CoreTick::new`].
+//!
+//! One tick, top to bottom (the order of [`CoreTick::step`]):
+//! 1. **feedback**: the newest [`DriveFeedback`], if new, is validated; a valid one feeds the
+//!    safety watchdog and the estimate: forward kinetostatics warm-started from the last
+//!    estimate, and the sphere's absolute rate `ω = 0R2 · gyro` from the IMU;
+//! 2. **commands**: each one is validated (`cdpr-msgs`), stale sequences are refused, e-stop,
+//!    reset and hold go to the safety state machine, and the newest valid motion command
+//!    becomes the active one. A refused command only produces an event naming the field;
+//! 3. **safety** (`cdpr_model::safety`): follow, stop at the deceleration limit, or hold
+//!    (before the drive's first valid feedback: wait at rest, disabled, reason
+//!    `feedback_lost`, without latching a fault);
+//! 4. **shaping** (`cdpr_model::shaping`): the active command, or a stop, becomes a plate
+//!    position/velocity and a sphere rate within the velocity and acceleration limits;
+//! 5. **workspace**: the shaped position must lie in the config's box with a capacity margin
+//!    (plate mode, `R = I`: the static workspace of `docs/model.md`) of at least the safety
+//!    minimum; otherwise the setpoint stays at the last good position, at rest, and the
+//!    reason `workspace_clamp` is reported;
+//! 6. **control** (`cdpr_model::control`): inverse kinetostatics (warm) for the least-tilt
+//!    equilibrium, wheel rates that cancel the plate's own rotation, and `q`, `q̇`;
+//! 7. **out**: the drive setpoint (`ENABLE` clear on e-stop; none at all on a feedback
+//!    fault), the telemetry sample, and the events.
+
+use cdpr_model::control::{
+    AnyController, CommandStatus, ControlInput, ControlOutput, Controller, ControllerKind,
+};
+use cdpr_model::kinetostatics::{forward, ForwardOptions, ForwardSolution, Guess};
+use cdpr_model::rotation::theta_e;
+use cdpr_model::safety::{Decision, Safety, SafetyConfig, SafetyState as ModelState};
+use cdpr_model::shaping::{ShapeLimits, Shaper};
+use cdpr_model::tension::{Method, Mode, TensionSolver};
+use cdpr_model::trajectory::Setpoint;
+use cdpr_model::{Matrix3, Pose, Robot, Vector3, Vector8, N_CABLES, N_LOOPS};
+mod telemetry;
+
+use crate::convert::{arr3, arr8, newer, reason_code, state_code};
+pub use crate::convert::{matrix_of, quaternion_of};
+use cdpr_msgs::{
+    CommandLimits, CommandMode, DriveFeedback, DriveLimits, DriveSetpoint, Event, EventKind, OperatorCommand,
+    Reason, Rejection, Telemetry, SOURCE_ID_LEN,
+};
+
+const _: () = assert!(N_CABLES == cdpr_msgs::N_MOTORS && N_LOOPS == cdpr_msgs::N_LOOPS);
+
+/// Capacity margin (N) above the minimum at which a workspace clamp is over.
+pub const CLAMP_HYSTERESIS_N: f64 = 0.5;
+
+/// Most events one tick reports; more are counted in [`TickOutputs::events_dropped`].
+pub const MAX_EVENTS: usize = 16;
+
+/// Everything a tick is configured with. Build it with [`TickConfig::for_robot`] and adjust.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickConfig {
+    /// Nominal tick period, ns (1 kHz: 1,000,000).
+    pub period_ns: u64,
+    pub shape: ShapeLimits,
+    pub safety: SafetyConfig,
+    pub command_limits: CommandLimits,
+    pub drive_limits: DriveLimits,
+    pub controller: ControllerKind,
+    /// Where the setpoint starts (plate position, F0, m).
+    pub home: Vector3,
+    /// Forward kinetostatics options of the pose estimate.
+    pub estimate: ForwardOptions,
+}
+
+impl TickConfig {
+    /// Defaults for `robot` at `rate_hz`: shaping and safety defaults of the model, command
+    /// ranges from the shaping limits and the workspace box, the kinetostatic controller,
+    /// home at the centre of the workspace box.
+    pub fn for_robot(robot: &Robot, rate_hz: f64) -> Self {
+        let shape = ShapeLimits::default();
+        let p_min = robot.workspace_min;
+        let p_max = robot.workspace_max;
+        Self {
+            period_ns: (1e9 / rate_hz).round() as u64,
+            shape,
+            safety: SafetyConfig::default(),
+            command_limits: CommandLimits {
+                max_plate_speed: 2.0 * shape.v_max,
+                // The plate's rotation is not commandable (8 motors, 9 DOF).
+                max_plate_angular_speed: 0.0,
+                max_sphere_angular_speed: 2.0 * shape.w_max,
+                position_min: [p_min.x, p_min.y, p_min.z],
+                position_max: [p_max.x, p_max.y, p_max.z],
+                min_duration_s: 0.05,
+                max_duration_s: 3600.0,
+                quaternion_tolerance: 1e-3,
+            },
+            drive_limits: DriveLimits {
+                // Loops pay out `l ∓ r_d φ` and the sphere turns without limit.
+                position_min: [-1e4; N_CABLES],
+                position_max: [1e4; N_CABLES],
+                max_rate: 20.0,
+                tension_min: -0.1 * robot.t_max,
+                tension_max: 2.0 * robot.t_max,
+                max_gyro: 100.0,
+                max_accel: 1000.0,
+                quaternion_tolerance: 1e-3,
+            },
+            controller: ControllerKind::Kinetostatic,
+            home: (p_min + p_max) * 0.5,
+            estimate: ForwardOptions {
+                stability: false,
+                ..ForwardOptions::default()
+            },
+        }
+    }
+}
+
+/// What arrived since the previous tick.
+#[derive(Debug, Clone, Copy)]
+pub struct TickInputs<'a> {
+    /// Commands received since the previous tick, oldest first.
+    pub commands: &'a [OperatorCommand],
+    /// The newest drive feedback received (the same sample again is ignored).
+    pub feedback: Option<&'a DriveFeedback>,
+    /// The loop's measurement of the previous tick's compute time, ns (0 if unknown).
+    pub last_compute_ns: u64,
+}
+
+/// What a tick produces; overwritten by every [`CoreTick::step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickOutputs {
+    /// The setpoint for the drive, valid if `publish_setpoint`.
+    pub setpoint: DriveSetpoint,
+    /// False while the drive feedback is lost: no new setpoints until reset.
+    pub publish_setpoint: bool,
+    pub telemetry: Telemetry,
+    events: [Event; MAX_EVENTS],
+    n_events: usize,
+    /// Events that did not fit this tick.
+    pub events_dropped: u32,
+}
+
+impl Default for TickOutputs {
+    fn default() -> Self {
+        Self {
+            setpoint: DriveSetpoint::default(),
+            publish_setpoint: false,
+            telemetry: Telemetry::default(),
+            events: [Event::default(); MAX_EVENTS],
+            n_events: 0,
+            events_dropped: 0,
+        }
+    }
+}
+
+impl TickOutputs {
+    /// The events of the tick, in order.
+    pub fn events(&self) -> &[Event] {
+        &self.events[..self.n_events]
+    }
+}
+
+/// The motion the operator asked for last.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Active {
+    Hold,
+    Velocity { v: Vector3, w: Vector3 },
+    Target { p: Vector3 },
+}
+
+impl Active {
+    fn mode(&self) -> CommandMode {
+        match self {
+            Active::Hold => CommandMode::Hold,
+            Active::Velocity { .. } => CommandMode::Velocity,
+            Active::Target { .. } => CommandMode::PoseTarget,
+        }
+    }
+}
+
+/// The core's tick: state and scratch, made once.
+#[derive(Debug, Clone)]
+pub struct CoreTick {
+    robot: Robot,
+    cfg: TickConfig,
+    safety: Safety,
+    shaper: Shaper,
+    controller: AnyController,
+    control: ControlOutput,
+    tension: TensionSolver,
+    active: Active,
+    /// Last shaped position inside the workspace, and its capacity margin.
+    last_good: Vector3,
+    last_margin: f64,
+    clamped: bool,
+    /// Last accepted command: source and sequence (stale check) and sequence for telemetry.
+    last_source: [u8; SOURCE_ID_LEN],
+    last_sequence: Option<u32>,
+    control_source: [u8; SOURCE_ID_LEN],
+    /// Feedback.
+    feedback: Option<DriveFeedback>,
+    feedback_rejection: Option<Rejection>,
+    feedback_fault: u32,
+    estimate: Option<ForwardSolution>,
+    sphere_rate: Option<Vector3>,
+    tilt_measured: Option<f64>,
+    /// Clock and statistics.
+    last_now: Option<u64>,
+    started: bool,
+    overruns: u32,
+    setpoint_seq: u32,
+    telemetry_seq: u32,
+    event_seq: u32,
+}
+
+impl CoreTick {
+    /// A tick for `robot` (cloned once here) with `cfg`. Starts stopped at `cfg.home`.
+    pub fn new(robot: &Robot, cfg: TickConfig) -> Self {
+        let controller = AnyController::new(cfg.controller, robot);
+        let mut tick = Self {
+            robot: robot.clone(),
+            cfg,
+            safety: Safety::new(cfg.safety),
+            shaper: Shaper::at(cfg.home),
+            controller,
+            control: ControlOutput::at_rest(Vector8::zeros()),
+            tension: TensionSolver::new(robot),
+            active: Active::Hold,
+            last_good: cfg.home,
+            last_margin: f64::NAN,
+            clamped: false,
+            last_source: [0; SOURCE_ID_LEN],
+            last_sequence: None,
+            control_source: [0; SOURCE_ID_LEN],
+            feedback: None,
+            feedback_rejection: None,
+            feedback_fault: 0,
+            estimate: None,
+            sphere_rate: None,
+            tilt_measured: None,
+            last_now: None,
+            started: false,
+            overruns: 0,
+            setpoint_seq: 0,
+            telemetry_seq: 0,
+            event_seq: 0,
+        };
+        tick.last_margin = tick.margin_at(&cfg.home).unwrap_or(f64::NAN);
+        tick.command_at_home();
+        tick
+    }
+
+    /// The command the core would send at home, at rest (what a drive should start at).
+    fn command_at_home(&mut self) {
+        let input = ControlInput {
+            dt: self.cfg.period_ns as f64 * 1e-9,
+            setpoint: self.setpoint(0.0),
+            q_measured: Vector8::zeros(),
+        };
+        self.controller.step(&input, &mut self.control);
+    }
+
+    /// The motor coordinates the core commands at rest at home: a drive (or the simulator)
+    /// that starts there sees no jump on the first setpoint.
+    pub fn home_motor_positions(&self) -> [f64; N_CABLES] {
+        arr8(&self.control.q_cmd)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TickConfig {
+        &self.cfg
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    fn setpoint(&self, t: f64) -> Setpoint {
+        Setpoint {
+            t,
+            segment: 0,
+            plate_position: self.shaper.position,
+            plate_velocity: self.shaper.velocity,
+            plate_acceleration: Vector3::zeros(),
+            plate_orientation: Matrix3::identity(),
+            sphere_omega: self.shaper.sphere_rate,
+            sphere_omega_dot: Vector3::zeros(),
+            sphere_orientation_target: Matrix3::identity(),
+            on_support: false,
+        }
+    }
+
+    /// Capacity margin (plate mode, `R = I`) at `p`, `None` outside the box or the
+    /// static workspace.
+    fn margin_at(&mut self, p: &Vector3) -> Option<f64> {
+        let (lo, hi) = (&self.robot.workspace_min, &self.robot.workspace_max);
+        if (0..3).any(|i| !(lo[i] <= p[i] && p[i] <= hi[i])) {
+            return None;
+        }
+        let ev = self.robot.eval(&Pose::at(*p), &Vector3::zeros()).ok()?;
+        self.tension.capacity_margin(&self.robot, &ev, Mode::Plate)
+    }
+
+    fn push_event(&mut self, out: &mut TickOutputs, mut e: Event) {
+        if out.n_events == MAX_EVENTS {
+            out.events_dropped += 1;
+            return;
+        }
+        e.sequence = self.event_seq;
+        self.event_seq = self.event_seq.wrapping_add(1);
+        e.mode = self.active.mode().code();
+        if e.previous_mode == 0 {
+            e.previous_mode = e.mode;
+        }
+        let state = state_code(self.safety.state()).code();
+        e.safety_state = state;
+        if e.previous_safety_state == 0 {
+            e.previous_safety_state = state;
+        }
+        out.events[out.n_events] = e;
+        out.n_events += 1;
+    }
+
+    /// One tick at `now_ns` (injected monotonic clock). Allocation-free.
+    pub fn step(&mut self, now_ns: u64, inputs: &TickInputs, out: &mut TickOutputs) {
+        out.n_events = 0;
+        out.events_dropped = 0;
+        let nominal = self.cfg.period_ns as f64 * 1e-9;
+        let (dt, period_ns) = match self.last_now {
+            Some(t0) if now_ns > t0 => {
+                let p = now_ns - t0;
+                ((p as f64 * 1e-9).min(10.0 * nominal), p)
+            }
+            Some(_) => (0.0, 0),
+            None => (nominal, self.cfg.period_ns),
+        };
+        self.last_now = Some(now_ns);
+        if self.started && inputs.last_compute_ns > self.cfg.period_ns {
+            self.overruns = self.overruns.wrapping_add(1);
+        }
+
+        self.take_feedback(now_ns, inputs.feedback, out);
+        for cmd in inputs.commands {
+            self.take_command(now_ns, cmd, out);
+        }
+
+        // Safety decides from the setpoint about to be held and its margin. Until the first
+        // valid feedback ever arrives (core started before the drive) the core waits at
+        // rest, disabled, instead of latching a feedback fault nobody could have avoided.
+        let waiting = self.feedback.is_none();
+        let (decision, transition) = if waiting {
+            (Decision::Hold, None)
+        } else {
+            self.safety.tick(now_ns, self.shaper.at_rest(), self.last_margin)
+        };
+        match decision {
+            Decision::Follow => match self.active {
+                Active::Velocity { v, w } => self.shaper.velocity(&v, &w, dt, &self.cfg.shape),
+                Active::Target { p } => self.shaper.target(&p, dt, &self.cfg.shape),
+                Active::Hold => self.shaper.stop(dt, &self.cfg.shape),
+            },
+            Decision::Stop => self.shaper.stop(dt, &self.cfg.shape),
+            Decision::Hold => {
+                self.shaper.velocity = Vector3::zeros();
+                self.shaper.sphere_rate = Vector3::zeros();
+            }
+        }
+        if let Some(t) = transition {
+            let kind = match t.to {
+                ModelState::EstopLatched => EventKind::EstopLatched,
+                _ if matches!(t.from, ModelState::EstopLatched | ModelState::Fault)
+                    && t.to == ModelState::Stopped =>
+                {
+                    EventKind::Reset
+                }
+                _ => EventKind::SafetyChanged,
+            };
+            let mut e = Event::new(kind, reason_code(t.reason), 0, now_ns);
+            e.previous_safety_state = state_code(t.from).code();
+            self.push_event(out, e);
+        }
+
+        self.keep_in_workspace(now_ns, out);
+
+        let enable = decision != Decision::Hold;
+        if decision != Decision::Hold {
+            let input = ControlInput {
+                dt,
+                setpoint: self.setpoint(now_ns as f64 * 1e-9),
+                q_measured: self
+                    .feedback
+                    .map(|f| Vector8::from_column_slice(&f.motor_positions))
+                    .unwrap_or_else(Vector8::zeros),
+            };
+            self.controller.step(&input, &mut self.control);
+        }
+        let valid_command = self.control.status != CommandStatus::Invalid;
+
+        // Setpoint.
+        let sp = &mut out.setpoint;
+        sp.timestamp_ns = now_ns;
+        sp.sequence = self.setpoint_seq;
+        sp.feedback_sequence = self.feedback.map_or(0, |f| f.sequence);
+        sp.flags = if enable && valid_command {
+            DriveSetpoint::ENABLE
+        } else {
+            0
+        };
+        sp.reserved = 0;
+        sp.motor_positions = arr8(&self.control.q_cmd);
+        sp.motor_rates = if sp.flags != 0 {
+            arr8(&self.control.q_dot_ff)
+        } else {
+            [0.0; N_CABLES]
+        };
+        if let Err(r) = sp.validate(&self.cfg.drive_limits) {
+            sp.flags = 0;
+            sp.motor_rates = [0.0; N_CABLES];
+            let e = Event::rejected(&r, 0, 0, now_ns);
+            self.push_event(out, e);
+        }
+        out.publish_setpoint = waiting || self.safety.state() != ModelState::Fault;
+        if out.publish_setpoint {
+            self.setpoint_seq = self.setpoint_seq.wrapping_add(1);
+        }
+
+        self.fill_telemetry(now_ns, period_ns, inputs.last_compute_ns, out);
+        self.started = true;
+    }
+
+    fn take_feedback(&mut self, now_ns: u64, fb: Option<&DriveFeedback>, out: &mut TickOutputs) {
+        let Some(fb) = fb else { return };
+        if self
+            .feedback
+            .is_some_and(|f| f.sequence == fb.sequence && f.timestamp_ns == fb.timestamp_ns)
+        {
+            return;
+        }
+        match fb.validate(&self.cfg.drive_limits) {
+            Err(r) => {
+                if self.feedback_rejection != Some(r) {
+                    self.feedback_rejection = Some(r);
+                    let e = Event::rejected(&r, 0, 0, now_ns);
+                    self.push_event(out, e);
+                }
+                return;
+            }
+            Ok(()) => self.feedback_rejection = None,
+        }
+        if fb.fault != 0 {
+            // A faulted drive is treated as lost: no fresh feedback for the watchdog.
+            if self.feedback_fault != fb.fault {
+                self.feedback_fault = fb.fault;
+                self.push_event(
+                    out,
+                    Event::new(EventKind::SafetyChanged, Reason::DriveFault, 0, now_ns),
+                );
+            }
+            return;
+        }
+        self.feedback_fault = 0;
+        self.safety.feedback(now_ns);
+        self.feedback = Some(*fb);
+
+        let q = Vector8::from_column_slice(&fb.motor_positions);
+        let zero = Vector3::zeros();
+        let guess = match &self.estimate {
+            Some(e) if e.converged => e.guess(),
+            _ => Guess::from_pose(&self.robot, &self.control.pose, &self.control.phi, &zero),
+        };
+        let sol = forward(&self.robot, &q, &zero, &guess, &self.cfg.estimate);
+        self.estimate = Some(sol);
+
+        self.sphere_rate = match (fb.imu_gyro(), fb.imu_orientation()) {
+            (Some(g), Some(qs)) => Some(matrix_of(qs) * Vector3::new(g[0], g[1], g[2])),
+            _ => None,
+        };
+        self.tilt_measured = None;
+    }
+
+    fn take_command(&mut self, now_ns: u64, cmd: &OperatorCommand, out: &mut TickOutputs) {
+        let reject = |tick: &mut Self, out: &mut TickOutputs, r: &Rejection| {
+            let mut e = Event::rejected(r, cmd.sequence, 0, now_ns);
+            e.source_id = cmd.source_id;
+            tick.push_event(out, e);
+        };
+        if let Err(r) = cmd.validate(&self.cfg.command_limits) {
+            reject(self, out, &r);
+            return;
+        }
+        let Ok(mode) = cmd.mode() else { return };
+        if mode != CommandMode::Estop
+            && cmd.source_id == self.last_source
+            && self.last_sequence.is_some_and(|s| !newer(cmd.sequence, s))
+        {
+            reject(self, out, &Rejection::new("sequence", Reason::StaleCommand));
+            return;
+        }
+        self.last_source = cmd.source_id;
+        self.last_sequence = Some(cmd.sequence);
+        let previous = self.active.mode();
+        match mode {
+            CommandMode::Estop => {
+                self.safety.estop();
+                self.active = Active::Hold;
+            }
+            CommandMode::Reset => {
+                if self.safety.reset(now_ns).is_err() {
+                    reject(self, out, &Rejection::new("mode", Reason::FeedbackLost));
+                    return;
+                }
+                self.active = Active::Hold;
+            }
+            CommandMode::Hold => {
+                self.safety.hold(now_ns);
+                self.active = Active::Hold;
+            }
+            CommandMode::Velocity => {
+                let v = Vector3::from(cmd.plate_linear_velocity);
+                let w = Vector3::from(cmd.sphere_angular_velocity);
+                self.safety.command(now_ns);
+                self.active = Active::Velocity { v, w };
+            }
+            CommandMode::PoseTarget => {
+                self.safety.command(now_ns);
+                self.active = Active::Target {
+                    p: Vector3::from(cmd.plate_position),
+                };
+            }
+            CommandMode::Trajectory => {
+                reject(
+                    self,
+                    out,
+                    &Rejection::new("trajectory", Reason::UnknownTrajectory),
+                );
+                return;
+            }
+        }
+        if self.control_source != cmd.source_id {
+            self.control_source = cmd.source_id;
+            let mut e = Event::new(EventKind::ControlChanged, Reason::None, 0, now_ns);
+            e.source_id = cmd.source_id;
+            e.command_sequence = cmd.sequence;
+            self.push_event(out, e);
+        }
+        if self.active.mode() != previous {
+            let mut e = Event::new(EventKind::ModeChanged, Reason::OperatorRequest, 0, now_ns);
+            e.source_id = cmd.source_id;
+            e.command_sequence = cmd.sequence;
+            e.previous_mode = previous.code();
+            self.push_event(out, e);
+        }
+    }
+
+    /// Step 5: the shaped position stays in the static workspace with the margin.
+    fn keep_in_workspace(&mut self, now_ns: u64, out: &mut TickOutputs) {
+        let p = self.shaper.position;
+        if p == self.last_good {
+            return;
+        }
+        match self.margin_at(&p) {
+            Some(m) if m >= self.cfg.safety.min_margin => {
+                self.last_good = p;
+                self.last_margin = m;
+                // Hysteresis: a setpoint creeping along the boundary stays "clamped" (one
+                // event per episode, not one per tick).
+                if m >= self.cfg.safety.min_margin + CLAMP_HYSTERESIS_N {
+                    self.clamped = false;
+                }
+            }
+            _ => {
+                self.shaper.position = self.last_good;
+                self.shaper.velocity = Vector3::zeros();
+                if !self.clamped {
+                    self.clamped = true;
+                    let e = Event::new(EventKind::SafetyChanged, Reason::WorkspaceClamp, 0, now_ns);
+                    self.push_event(out, e);
+                }
+            }
+        }
+    }
+}

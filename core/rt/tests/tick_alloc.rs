@@ -1,0 +1,41 @@
+//! No allocation in 10,000 ticks with commands and feedback.
+
+mod common;
+mod support;
+
+#[global_allocator]
+static GLOBAL: common::Counting = common::Counting;
+
+#[test]
+fn ten_thousand_ticks_allocate_nothing() {
+    let mut rig = support::Rig::new();
+    // Warm up (first ticks may not be representative of the loop: none should allocate,
+    // but construction did).
+    for _ in 0..10 {
+        rig.velocity([0.05, 0.0, 0.0]);
+    }
+    let before = common::allocs();
+    for k in 0..10_000u32 {
+        let v = if (k / 2000) % 2 == 0 { 0.05 } else { -0.05 };
+        match k % 1000 {
+            500 => {
+                let c = rig.command().velocity([f64::NAN, 0.0, 0.0], [0.0; 3], [0.0; 3]);
+                rig.step(&[c]);
+            }
+            700 => rig.step(&[]),
+            800 if k == 3800 => {
+                let c = rig.command().estop();
+                rig.step(&[c]);
+            }
+            900 if k == 3900 => {
+                let c = rig.command().reset();
+                rig.step(&[c]);
+            }
+            _ => rig.velocity([v, 0.02, 0.0]),
+        }
+    }
+    let n = common::allocs() - before;
+    assert_eq!(n, 0, "{n} allocations in 10,000 ticks");
+    assert!(rig.out.telemetry.has(cdpr_msgs::Telemetry::ESTIMATE_VALID));
+    assert_eq!(rig.out.telemetry.safety_state(), Ok(cdpr_msgs::SafetyState::Ok));
+}
