@@ -16,12 +16,17 @@ struct Proc(Option<Child>);
 
 impl Proc {
     fn spawn(sub: &str, prefix: &str) -> Self {
+        Self::spawn_with(sub, prefix, &[])
+    }
+
+    fn spawn_with(sub: &str, prefix: &str, extra: &[&str]) -> Self {
         let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/lifting-loops.toml");
         let child = Command::new(env!("CARGO_BIN_EXE_cdpr"))
             .arg(sub)
             .arg("--config")
             .arg(&config)
             .args(["--home", "2,1.75,1.6", "--iceoryx-prefix", prefix])
+            .args(extra)
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
@@ -268,6 +273,11 @@ fn estop_latches_nan_is_rejected_and_a_restarted_sim_resumes_after_reset() {
         |t| t.safety_state() == Ok(SafetyState::Stopped),
     );
     let x_r = t.commanded_position[0];
+    // Re-synced to the restarted plate (at home), not where the setpoint was.
+    assert!(
+        (x_r - 2.0).abs() < 2e-3,
+        "setpoint at x = {x_r} after the restart"
+    );
     until(
         &client,
         || Some(next(&moving)),
@@ -277,4 +287,74 @@ fn estop_latches_nan_is_rejected_and_a_restarted_sim_resumes_after_reset() {
 
     core.interrupt();
     sim.interrupt();
+}
+
+#[test]
+fn a_trajectory_command_plays_a_trajectory_from_the_directory_with_rt_requested() {
+    use cdpr_rt::msgs::EventKind;
+    let dir = std::env::temp_dir().join(format!("cdpr-core-sim-traj-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("move.toml"),
+        "[start]\nplate_position = [2.02, 1.75, 1.6]\n\n[[segments]]\nduration = 0.5\n\
+         plate_position = [2.07, 1.75, 1.6]\nsphere = \"still\"\n",
+    )
+    .unwrap();
+    let config = isolated_config("coresim3").unwrap();
+    let prefix = config.global.prefix.to_string();
+    let mut sim = Proc::spawn("sim", &prefix);
+    // --rt may be refused here (no privileges): warnings, and the loop runs anyway.
+    let mut core = Proc::spawn_with(
+        "core",
+        &prefix,
+        &["--trajectories", dir.to_str().unwrap(), "--rt", "--cpu", "0"],
+    );
+    let node = node("test", &config).unwrap();
+    let names = ServiceNames::new("lifting-loops").unwrap();
+    let client = ClientPorts::open(&node, &names).unwrap();
+    until(
+        &client,
+        || None,
+        "a pose estimate",
+        |t| t.has(Telemetry::ESTIMATE_VALID) && t.safety_state() == Ok(SafetyState::Stopped),
+    );
+    let mut seq = 0u32;
+    let mut play = |name: &'static str| {
+        seq += 1;
+        Some(
+            OperatorCommand::new("test", seq, 0)
+                .unwrap()
+                .trajectory(name)
+                .unwrap(),
+        )
+    };
+    client.send_command(&play("nope").unwrap()).unwrap();
+    event_until(&client, "unknown trajectory rejection", |e| {
+        e.kind() == Ok(EventKind::CommandRejected) && e.reason() == Ok(Reason::UnknownTrajectory)
+    });
+    // Repeating the command feeds the watchdog; playback neither restarts nor stops.
+    let t = until(
+        &client,
+        || play("move"),
+        "the trajectory to end",
+        |t| t.commanded_position[0] > 2.07 - 1e-9,
+    );
+    assert_eq!(t.mode(), Ok(cdpr_rt::msgs::CommandMode::Trajectory));
+    event_until(&client, "trajectory started", |e| {
+        e.kind() == Ok(EventKind::TrajectoryStarted)
+    });
+    event_until(&client, "trajectory finished", |e| {
+        e.kind() == Ok(EventKind::TrajectoryFinished) && e.reason() == Ok(Reason::None)
+    });
+    // The simulated plate followed.
+    let t = until(
+        &client,
+        || play("move"),
+        "the plate to settle",
+        |t| (t.estimated_position[0] - 2.07).abs() < 2e-3,
+    );
+    assert_eq!(t.safety_state(), Ok(SafetyState::Ok));
+    core.interrupt();
+    sim.interrupt();
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,12 +1,22 @@
 //! `cdpr core`: the real-time loop on the iceoryx2 services, until SIGINT/SIGTERM; and the
 //! arguments every process on those services shares (`cdpr sim` uses them too).
+//!
+//! `--trajectories DIR` (default `configs/trajectories` when that directory exists): every
+//! `*.toml` file directly in DIR is loaded and validated at start, named by its file stem
+//! (`trajectory1.toml` is `trajectory1`); a `trajectory` command names one of them. A file
+//! that does not load is an error at start. `--rt` requests SCHED_FIFO (`--priority`),
+//! mlockall and, with `--cpu N`, CPU N for the loop; each refusal is a warning and the loop
+//! runs anyway (`cdpr_rt::rt`).
 
 use crate::args::{parse_floats, ConfigArg};
 use anyhow::{Context, Result};
 use cdpr_model::control::ControllerKind;
+use cdpr_model::trajectory::Trajectory;
 use cdpr_model::{Robot, Vector3};
 use cdpr_rt::msgs::ServiceNames;
-use cdpr_rt::TickConfig;
+use cdpr_rt::rt::RtRequest;
+use cdpr_rt::{CoreTick, TickConfig};
+use std::path::{Path, PathBuf};
 
 /// Environment variable giving the iceoryx2 prefix when `--iceoryx-prefix` is absent.
 pub const PREFIX_ENV: &str = "CDPR_ICEORYX_PREFIX";
@@ -67,10 +77,54 @@ impl ProcessArgs {
     }
 }
 
+/// Default trajectory directory (used when it exists).
+pub const DEFAULT_TRAJECTORIES: &str = "configs/trajectories";
+
 #[derive(clap::Args, Debug)]
 pub struct CoreArgs {
     #[command(flatten)]
     pub process: ProcessArgs,
+    /// Directory of trajectory files (`*.toml`, named by file stem) loaded at start.
+    /// Default: `configs/trajectories` if it exists, else none.
+    #[arg(long, value_name = "DIR")]
+    pub trajectories: Option<PathBuf>,
+    /// Request real-time scheduling: SCHED_FIFO, mlockall and (with --cpu) a CPU. Each
+    /// refusal is a warning; the loop runs anyway.
+    #[arg(long)]
+    pub rt: bool,
+    /// SCHED_FIFO priority with --rt (1-99).
+    #[arg(long, value_name = "P", default_value_t = 80, value_parser = clap::value_parser!(i32).range(1..=99))]
+    pub priority: i32,
+    /// CPU to pin the loop to with --rt.
+    #[arg(long, value_name = "N", requires = "rt")]
+    pub cpu: Option<usize>,
+}
+
+/// Loads every `*.toml` directly in `dir` (sorted by name), named by its file stem.
+pub fn load_trajectories(dir: &Path) -> Result<Vec<(String, Trajectory)>> {
+    let mut paths = Vec::new();
+    for entry in std::fs::read_dir(dir).with_context(|| format!("trajectory directory {}", dir.display()))? {
+        let path = entry?.path();
+        if path.is_file() && path.extension().is_some_and(|e| e == "toml") {
+            paths.push(path);
+        }
+    }
+    paths.sort();
+    let mut out = Vec::with_capacity(paths.len());
+    for path in paths {
+        let name = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .with_context(|| format!("trajectory file name {}", path.display()))?
+            .to_string();
+        // The name must fit a command's `trajectory` field.
+        cdpr_rt::msgs::OperatorCommand::default()
+            .trajectory(&name)
+            .with_context(|| format!("trajectory file {}: not a valid trajectory name", path.display()))?;
+        let t = Trajectory::load(&path)?;
+        out.push((name, t));
+    }
+    Ok(out)
 }
 
 pub fn run(a: CoreArgs) -> Result<()> {
@@ -78,7 +132,24 @@ pub fn run(a: CoreArgs) -> Result<()> {
     let mut cfg = TickConfig::for_robot(&p.robot, a.process.rate);
     cfg.home = p.home;
     cfg.controller = a.process.controller;
-    let ticks = cdpr_rt::run::run_core(&p.robot, cfg, &p.names, &p.config)?;
+    let dir = a.trajectories.clone().or_else(|| {
+        let d = PathBuf::from(DEFAULT_TRAJECTORIES);
+        d.is_dir().then_some(d)
+    });
+    let trajectories = match &dir {
+        Some(d) => load_trajectories(d)?,
+        None => Vec::new(),
+    };
+    let tick = CoreTick::with_trajectories(&p.robot, cfg, trajectories);
+    tracing::info!(
+        trajectories = ?tick.trajectory_names().collect::<Vec<_>>(),
+        "trajectories loaded"
+    );
+    let rt = a.rt.then_some(RtRequest {
+        priority: a.priority,
+        cpu: a.cpu,
+    });
+    let ticks = cdpr_rt::run::run_core_with(tick, &p.names, &p.config, rt.as_ref())?;
     eprintln!("cdpr core: stopped after {ticks} ticks");
     Ok(())
 }

@@ -8,6 +8,7 @@
 mod convert;
 pub mod drive;
 pub mod ipc;
+pub mod rt;
 pub mod run;
 pub mod tick;
 

@@ -10,6 +10,7 @@ use iceoryx2::config::Config;
 
 use crate::drive::Drive;
 use crate::ipc::{node, wait, CorePorts, DrivePorts, IpcError, PORT_SETTINGS};
+use crate::rt::RtRequest;
 use crate::tick::{CoreTick, TickConfig, TickInputs, TickOutputs};
 
 /// Sleeps until `next` (advanced by `period` each call, reset when late); false on a
@@ -34,9 +35,24 @@ pub fn run_core(
     names: &ServiceNames,
     config: &Config,
 ) -> Result<u64, IpcError> {
+    run_core_with(CoreTick::new(robot, cfg), names, config, None)
+}
+
+/// Runs `tick` (e.g. made with [`CoreTick::with_trajectories`]) until SIGINT/SIGTERM,
+/// first applying the real-time request `rt` to this thread if given (refusals are
+/// warnings, see [`crate::rt`]). Returns the number of ticks run.
+pub fn run_core_with(
+    mut tick: CoreTick,
+    names: &ServiceNames,
+    config: &Config,
+    rt: Option<&RtRequest>,
+) -> Result<u64, IpcError> {
+    let cfg = *tick.config();
     let node = node("cdpr-core", config)?;
     let ports = CorePorts::open(&node, names)?;
-    let mut tick = CoreTick::new(robot, cfg);
+    if let Some(req) = rt {
+        crate::rt::apply(req);
+    }
     let mut out = TickOutputs::default();
     let mut commands = [OperatorCommand::default(); PORT_SETTINGS.command_buffer];
     let mut feedback: Option<DriveFeedback> = None;

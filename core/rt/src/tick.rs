@@ -26,6 +26,35 @@
 //!    equilibrium, wheel rates that cancel the plate's own rotation, and `q`, `q̇`;
 //! 7. **out**: the drive setpoint (`ENABLE` clear on e-stop; none at all on a feedback
 //!    fault), the telemetry sample, and the events.
+//!
+//! Telemetry notes:
+//! - **loop statistics** cover the last [`STATS_WINDOW`] ticks (the current one included):
+//!   `period_ns` is their mean period, `jitter_ns` the largest `|period - nominal|`,
+//!   `compute_ns` the largest compute time (as measured by the loop and handed in through
+//!   [`TickInputs::last_compute_ns`], so it lags by one tick); `overruns` counts the ticks
+//!   whose compute time exceeded the nominal period since the core started.
+//! - **`reason`** is `drive_fault` while the drive reports a non-zero fault code (such
+//!   feedback is not used: the drive is treated as lost, so the feedback watchdog faults).
+//! - **`tilt_measured`** is the parasitic inclination `theta_e` of the plate orientation
+//!   estimated by forward kinetostatics from the *measured* motor positions. The IMU sits
+//!   in the sphere, which the omni-wheels turn freely (and with slip) relative to the plate,
+//!   and the core has no measurement of that relative orientation, so the plate's tilt is
+//!   not derivable from the IMU; `tilt_predicted` is the same quantity at the commanded `q`.
+//!
+//! Re-sync: a reset that clears a fault (e.g. after the drive or `cdpr sim` restarted)
+//! moves the setpoint to the pose estimated from the fresh feedback, at rest, so the plate
+//! does not jump back to where the setpoint was when the feedback was lost.
+//!
+//! Trajectory mode: [`CoreTick::with_trajectories`] takes the trajectories (loaded once, at
+//! start). A `trajectory` command names one; an unknown name is rejected with
+//! `unknown_trajectory`. The setpoint first goes to the trajectory's start within the
+//! shaping limits, then follows [`Trajectory::sample`] at `now - start` through the
+//! controller (event `trajectory_started`), and holds the final state when it ends (event
+//! `trajectory_finished`; the mode stays `trajectory` until another command). As for every
+//! motion mode, the operator keeps the command watchdog fed by repeating the command: the
+//! same name again continues (or keeps holding the end), it never restarts the playback;
+//! another mode, or a safety stop, ends trajectory mode (a stop mid-playback reports
+//! `trajectory_finished` with the safety reason).
 
 use cdpr_model::control::{
     AnyController, CommandStatus, ControlInput, ControlOutput, Controller, ControllerKind,
@@ -35,9 +64,14 @@ use cdpr_model::rotation::theta_e;
 use cdpr_model::safety::{Decision, Safety, SafetyConfig, SafetyState as ModelState};
 use cdpr_model::shaping::{ShapeLimits, Shaper};
 use cdpr_model::tension::{Method, Mode, TensionSolver};
-use cdpr_model::trajectory::Setpoint;
+use cdpr_model::trajectory::{Setpoint, Trajectory};
 use cdpr_model::{Matrix3, Pose, Robot, Vector3, Vector8, N_CABLES, N_LOOPS};
+mod inputs;
+mod stats;
 mod telemetry;
+
+use stats::LoopStats;
+pub use stats::STATS_WINDOW;
 
 use crate::convert::{arr3, arr8, newer, reason_code, state_code};
 pub use crate::convert::{matrix_of, quaternion_of};
@@ -163,8 +197,20 @@ impl TickOutputs {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Active {
     Hold,
-    Velocity { v: Vector3, w: Vector3 },
-    Target { p: Vector3 },
+    Velocity {
+        v: Vector3,
+        w: Vector3,
+    },
+    Target {
+        p: Vector3,
+    },
+    /// Playing trajectory `index`; `start_ns` is `None` while going to its start;
+    /// `finished` once it ended (it then holds its final state).
+    Trajectory {
+        index: usize,
+        start_ns: Option<u64>,
+        finished: bool,
+    },
 }
 
 impl Active {
@@ -173,6 +219,7 @@ impl Active {
             Active::Hold => CommandMode::Hold,
             Active::Velocity { .. } => CommandMode::Velocity,
             Active::Target { .. } => CommandMode::PoseTarget,
+            Active::Trajectory { .. } => CommandMode::Trajectory,
         }
     }
 }
@@ -186,6 +233,10 @@ pub struct CoreTick {
     shaper: Shaper,
     controller: AnyController,
     control: ControlOutput,
+    /// Drive wheel angles minus the controller's (set by a re-sync after a drive restart)
+    /// and the motor offset they make: the drive gets `q_cmd + q_offset`.
+    phi_offset: Vector3,
+    q_offset: Vector8,
     tension: TensionSolver,
     active: Active,
     /// Last shaped position inside the workspace, and its capacity margin.
@@ -207,6 +258,11 @@ pub struct CoreTick {
     last_now: Option<u64>,
     started: bool,
     overruns: u32,
+    stats: LoopStats,
+    /// The trajectories a `trajectory` command can name (loaded at start).
+    trajectories: Vec<(String, Trajectory)>,
+    /// This tick's trajectory sample while one plays.
+    trajectory_sp: Option<Setpoint>,
     setpoint_seq: u32,
     telemetry_seq: u32,
     event_seq: u32,
@@ -223,6 +279,8 @@ impl CoreTick {
             shaper: Shaper::at(cfg.home),
             controller,
             control: ControlOutput::at_rest(Vector8::zeros()),
+            phi_offset: Vector3::zeros(),
+            q_offset: Vector8::zeros(),
             tension: TensionSolver::new(robot),
             active: Active::Hold,
             last_good: cfg.home,
@@ -240,6 +298,9 @@ impl CoreTick {
             last_now: None,
             started: false,
             overruns: 0,
+            stats: LoopStats::new(),
+            trajectories: Vec::new(),
+            trajectory_sp: None,
             setpoint_seq: 0,
             telemetry_seq: 0,
             event_seq: 0,
@@ -247,6 +308,23 @@ impl CoreTick {
         tick.last_margin = tick.margin_at(&cfg.home).unwrap_or(f64::NAN);
         tick.command_at_home();
         tick
+    }
+
+    /// A tick that can also play `trajectories` (name, trajectory), e.g. loaded at start
+    /// from a directory. Names are matched exactly against a command's `trajectory`.
+    pub fn with_trajectories(
+        robot: &Robot,
+        cfg: TickConfig,
+        trajectories: Vec<(String, Trajectory)>,
+    ) -> Self {
+        let mut tick = Self::new(robot, cfg);
+        tick.trajectories = trajectories;
+        tick
+    }
+
+    /// Names of the trajectories this tick can play.
+    pub fn trajectory_names(&self) -> impl Iterator<Item = &str> {
+        self.trajectories.iter().map(|(n, _)| n.as_str())
     }
 
     /// The command the core would send at home, at rest (what a drive should start at).
@@ -262,7 +340,7 @@ impl CoreTick {
     /// The motor coordinates the core commands at rest at home: a drive (or the simulator)
     /// that starts there sees no jump on the first setpoint.
     pub fn home_motor_positions(&self) -> [f64; N_CABLES] {
-        arr8(&self.control.q_cmd)
+        arr8(&(self.control.q_cmd + self.q_offset))
     }
 
     /// The configuration.
@@ -276,6 +354,16 @@ impl CoreTick {
     }
 
     fn setpoint(&self, t: f64) -> Setpoint {
+        if let Some(sp) = &self.trajectory_sp {
+            // The shaped (and workspace-checked) position; the rest from the trajectory.
+            return Setpoint {
+                t,
+                plate_position: self.shaper.position,
+                plate_velocity: self.shaper.velocity,
+                sphere_omega: self.shaper.sphere_rate,
+                ..*sp
+            };
+        }
         Setpoint {
             t,
             segment: 0,
@@ -338,6 +426,8 @@ impl CoreTick {
         if self.started && inputs.last_compute_ns > self.cfg.period_ns {
             self.overruns = self.overruns.wrapping_add(1);
         }
+        self.stats.push(period_ns, inputs.last_compute_ns);
+        self.trajectory_sp = None;
 
         self.take_feedback(now_ns, inputs.feedback, out);
         for cmd in inputs.commands {
@@ -358,9 +448,16 @@ impl CoreTick {
                 Active::Velocity { v, w } => self.shaper.velocity(&v, &w, dt, &self.cfg.shape),
                 Active::Target { p } => self.shaper.target(&p, dt, &self.cfg.shape),
                 Active::Hold => self.shaper.stop(dt, &self.cfg.shape),
+                Active::Trajectory { index, start_ns, .. } => self.play(now_ns, index, start_ns, dt, out),
             },
-            Decision::Stop => self.shaper.stop(dt, &self.cfg.shape),
+            Decision::Stop => {
+                self.abort_trajectory(now_ns, out);
+                self.shaper.stop(dt, &self.cfg.shape)
+            }
             Decision::Hold => {
+                if !waiting {
+                    self.abort_trajectory(now_ns, out);
+                }
                 self.shaper.velocity = Vector3::zeros();
                 self.shaper.sphere_rate = Vector3::zeros();
             }
@@ -389,7 +486,7 @@ impl CoreTick {
                 setpoint: self.setpoint(now_ns as f64 * 1e-9),
                 q_measured: self
                     .feedback
-                    .map(|f| Vector8::from_column_slice(&f.motor_positions))
+                    .map(|f| Vector8::from_column_slice(&f.motor_positions) - self.q_offset)
                     .unwrap_or_else(Vector8::zeros),
             };
             self.controller.step(&input, &mut self.control);
@@ -407,7 +504,7 @@ impl CoreTick {
             0
         };
         sp.reserved = 0;
-        sp.motor_positions = arr8(&self.control.q_cmd);
+        sp.motor_positions = arr8(&(self.control.q_cmd + self.q_offset));
         sp.motor_rates = if sp.flags != 0 {
             arr8(&self.control.q_dot_ff)
         } else {
@@ -424,159 +521,7 @@ impl CoreTick {
             self.setpoint_seq = self.setpoint_seq.wrapping_add(1);
         }
 
-        self.fill_telemetry(now_ns, period_ns, inputs.last_compute_ns, out);
+        self.fill_telemetry(now_ns, out);
         self.started = true;
-    }
-
-    fn take_feedback(&mut self, now_ns: u64, fb: Option<&DriveFeedback>, out: &mut TickOutputs) {
-        let Some(fb) = fb else { return };
-        if self
-            .feedback
-            .is_some_and(|f| f.sequence == fb.sequence && f.timestamp_ns == fb.timestamp_ns)
-        {
-            return;
-        }
-        match fb.validate(&self.cfg.drive_limits) {
-            Err(r) => {
-                if self.feedback_rejection != Some(r) {
-                    self.feedback_rejection = Some(r);
-                    let e = Event::rejected(&r, 0, 0, now_ns);
-                    self.push_event(out, e);
-                }
-                return;
-            }
-            Ok(()) => self.feedback_rejection = None,
-        }
-        if fb.fault != 0 {
-            // A faulted drive is treated as lost: no fresh feedback for the watchdog.
-            if self.feedback_fault != fb.fault {
-                self.feedback_fault = fb.fault;
-                self.push_event(
-                    out,
-                    Event::new(EventKind::SafetyChanged, Reason::DriveFault, 0, now_ns),
-                );
-            }
-            return;
-        }
-        self.feedback_fault = 0;
-        self.safety.feedback(now_ns);
-        self.feedback = Some(*fb);
-
-        let q = Vector8::from_column_slice(&fb.motor_positions);
-        let zero = Vector3::zeros();
-        let guess = match &self.estimate {
-            Some(e) if e.converged => e.guess(),
-            _ => Guess::from_pose(&self.robot, &self.control.pose, &self.control.phi, &zero),
-        };
-        let sol = forward(&self.robot, &q, &zero, &guess, &self.cfg.estimate);
-        self.estimate = Some(sol);
-
-        self.sphere_rate = match (fb.imu_gyro(), fb.imu_orientation()) {
-            (Some(g), Some(qs)) => Some(matrix_of(qs) * Vector3::new(g[0], g[1], g[2])),
-            _ => None,
-        };
-        self.tilt_measured = None;
-    }
-
-    fn take_command(&mut self, now_ns: u64, cmd: &OperatorCommand, out: &mut TickOutputs) {
-        let reject = |tick: &mut Self, out: &mut TickOutputs, r: &Rejection| {
-            let mut e = Event::rejected(r, cmd.sequence, 0, now_ns);
-            e.source_id = cmd.source_id;
-            tick.push_event(out, e);
-        };
-        if let Err(r) = cmd.validate(&self.cfg.command_limits) {
-            reject(self, out, &r);
-            return;
-        }
-        let Ok(mode) = cmd.mode() else { return };
-        if mode != CommandMode::Estop
-            && cmd.source_id == self.last_source
-            && self.last_sequence.is_some_and(|s| !newer(cmd.sequence, s))
-        {
-            reject(self, out, &Rejection::new("sequence", Reason::StaleCommand));
-            return;
-        }
-        self.last_source = cmd.source_id;
-        self.last_sequence = Some(cmd.sequence);
-        let previous = self.active.mode();
-        match mode {
-            CommandMode::Estop => {
-                self.safety.estop();
-                self.active = Active::Hold;
-            }
-            CommandMode::Reset => {
-                if self.safety.reset(now_ns).is_err() {
-                    reject(self, out, &Rejection::new("mode", Reason::FeedbackLost));
-                    return;
-                }
-                self.active = Active::Hold;
-            }
-            CommandMode::Hold => {
-                self.safety.hold(now_ns);
-                self.active = Active::Hold;
-            }
-            CommandMode::Velocity => {
-                let v = Vector3::from(cmd.plate_linear_velocity);
-                let w = Vector3::from(cmd.sphere_angular_velocity);
-                self.safety.command(now_ns);
-                self.active = Active::Velocity { v, w };
-            }
-            CommandMode::PoseTarget => {
-                self.safety.command(now_ns);
-                self.active = Active::Target {
-                    p: Vector3::from(cmd.plate_position),
-                };
-            }
-            CommandMode::Trajectory => {
-                reject(
-                    self,
-                    out,
-                    &Rejection::new("trajectory", Reason::UnknownTrajectory),
-                );
-                return;
-            }
-        }
-        if self.control_source != cmd.source_id {
-            self.control_source = cmd.source_id;
-            let mut e = Event::new(EventKind::ControlChanged, Reason::None, 0, now_ns);
-            e.source_id = cmd.source_id;
-            e.command_sequence = cmd.sequence;
-            self.push_event(out, e);
-        }
-        if self.active.mode() != previous {
-            let mut e = Event::new(EventKind::ModeChanged, Reason::OperatorRequest, 0, now_ns);
-            e.source_id = cmd.source_id;
-            e.command_sequence = cmd.sequence;
-            e.previous_mode = previous.code();
-            self.push_event(out, e);
-        }
-    }
-
-    /// Step 5: the shaped position stays in the static workspace with the margin.
-    fn keep_in_workspace(&mut self, now_ns: u64, out: &mut TickOutputs) {
-        let p = self.shaper.position;
-        if p == self.last_good {
-            return;
-        }
-        match self.margin_at(&p) {
-            Some(m) if m >= self.cfg.safety.min_margin => {
-                self.last_good = p;
-                self.last_margin = m;
-                // Hysteresis: a setpoint creeping along the boundary stays "clamped" (one
-                // event per episode, not one per tick).
-                if m >= self.cfg.safety.min_margin + CLAMP_HYSTERESIS_N {
-                    self.clamped = false;
-                }
-            }
-            _ => {
-                self.shaper.position = self.last_good;
-                self.shaper.velocity = Vector3::zeros();
-                if !self.clamped {
-                    self.clamped = true;
-                    let e = Event::new(EventKind::SafetyChanged, Reason::WorkspaceClamp, 0, now_ns);
-                    self.push_event(out, e);
-                }
-            }
-        }
     }
 }

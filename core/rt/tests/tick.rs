@@ -3,7 +3,7 @@
 mod support;
 
 use cdpr_msgs::{EventKind, Reason, SafetyState, Telemetry};
-use support::Rig;
+use support::{Rig, MS};
 
 fn state(rig: &Rig) -> SafetyState {
     rig.out.telemetry.safety_state().unwrap()
@@ -221,4 +221,169 @@ fn before_the_first_feedback_it_waits_without_latching_a_fault() {
     }
     assert_eq!(state(&rig), SafetyState::Ok);
     assert!(rig.out.setpoint.enabled());
+}
+
+#[test]
+fn loop_statistics_cover_a_window_of_ticks() {
+    let mut rig = Rig::new();
+    for _ in 0..10 {
+        rig.step(&[]);
+    }
+    let t = &rig.out.telemetry;
+    assert_eq!((t.period_ns, t.jitter_ns, t.compute_ns), (MS, 0, 0));
+    // One late tick that also reports a long compute time.
+    rig.period_ns = MS + MS / 2;
+    rig.compute_ns = 300_000;
+    rig.step(&[]);
+    rig.period_ns = MS;
+    rig.compute_ns = 20_000;
+    // The window keeps the worst tick, not just the last one.
+    for _ in 0..(cdpr_rt::tick::STATS_WINDOW - 1) {
+        rig.step(&[]);
+        let t = &rig.out.telemetry;
+        assert_eq!(t.jitter_ns, MS / 2);
+        assert_eq!(t.compute_ns, 300_000);
+        assert!(t.period_ns > MS && t.period_ns < MS + MS / 2);
+    }
+    rig.step(&[]);
+    let t = &rig.out.telemetry;
+    assert_eq!((t.period_ns, t.jitter_ns, t.compute_ns), (MS, 0, 20_000));
+    assert_eq!(t.overruns, 0);
+    rig.compute_ns = 2 * MS;
+    rig.step(&[]);
+    rig.step(&[]);
+    assert_eq!(rig.out.telemetry.overruns, 2);
+}
+
+#[test]
+fn a_drive_fault_code_is_reported_as_drive_fault() {
+    let mut rig = Rig::new();
+    for _ in 0..50 {
+        rig.velocity([0.1, 0.0, 0.0]);
+    }
+    rig.feedback.fault = 7;
+    rig.velocity([0.1, 0.0, 0.0]);
+    assert!(has_event(&rig, EventKind::SafetyChanged, Reason::DriveFault));
+    assert_eq!(rig.out.telemetry.reason(), Ok(Reason::DriveFault));
+    for _ in 0..100 {
+        rig.velocity([0.1, 0.0, 0.0]);
+        assert_eq!(rig.out.telemetry.reason(), Ok(Reason::DriveFault));
+    }
+    // Its feedback is not used: the drive counts as lost.
+    assert_eq!(state(&rig), SafetyState::Fault);
+    assert!(!rig.out.publish_setpoint);
+    rig.feedback.fault = 0;
+    rig.step(&[]);
+    assert_eq!(rig.out.telemetry.reason(), Ok(Reason::FeedbackLost));
+}
+
+#[test]
+fn tilt_measured_is_the_inclination_estimated_from_the_measured_motors() {
+    let mut rig = Rig::new();
+    for _ in 0..200 {
+        rig.velocity([0.1, 0.0, 0.0]);
+    }
+    let t = &rig.out.telemetry;
+    let tilt = t.tilt_measured().expect("tilt measured");
+    assert!(tilt.is_finite());
+    assert_eq!(tilt, t.theta_e);
+    // A perfect drive: measured and predicted agree.
+    assert!(
+        (tilt - t.tilt_predicted).abs() < 1e-3,
+        "{tilt} vs {}",
+        t.tilt_predicted
+    );
+}
+
+#[test]
+fn after_a_drive_restart_and_reset_the_setpoint_resyncs_to_the_estimate() {
+    let mut rig = Rig::new();
+    rig.step(&[]);
+    let home = rig.out.telemetry.commanded_position;
+    let q_home = rig.tick.home_motor_positions();
+    for _ in 0..300 {
+        rig.velocity([0.1, 0.0, 0.0]);
+    }
+    assert!(x(&rig) - home[0] > 0.02);
+    // The drive dies...
+    rig.feedback_on = false;
+    while state(&rig) != SafetyState::Fault {
+        rig.step(&[]);
+    }
+    // ...and restarts at home (as `cdpr sim` does).
+    rig.feedback.motor_positions = q_home;
+    rig.feedback.motor_rates = [0.0; 8];
+    rig.feedback_on = true;
+    rig.step(&[]);
+    let c = rig.command().reset();
+    rig.step(&[c]);
+    assert_eq!(state(&rig), SafetyState::Stopped);
+    let t = &rig.out.telemetry;
+    for (c, h) in t.commanded_position.iter().zip(&home) {
+        assert!((c - h).abs() < 1e-4, "{:?}", t.commanded_position);
+    }
+    let jump = (0..8)
+        .map(|i| (rig.out.setpoint.motor_positions[i] - q_home[i]).abs())
+        .fold(0.0, f64::max);
+    assert!(jump < 1e-4, "the setpoint jumps by {jump} m");
+    // And it moves on from there.
+    for _ in 0..50 {
+        rig.velocity([0.1, 0.0, 0.0]);
+    }
+    assert_eq!(state(&rig), SafetyState::Ok);
+    assert!(x(&rig) > home[0] && x(&rig) < home[0] + 0.01);
+}
+
+#[test]
+fn a_trajectory_command_plays_a_loaded_trajectory_and_unknown_ids_are_rejected() {
+    let traj = support::move_trajectory();
+    let mut rig = Rig::with_trajectories(vec![("move".to_string(), traj.clone())]);
+    rig.step(&[]);
+    let c = rig.command().trajectory("nope").unwrap();
+    rig.step(&[c]);
+    assert!(has_event(
+        &rig,
+        EventKind::CommandRejected,
+        Reason::UnknownTrajectory
+    ));
+    assert_eq!(state(&rig), SafetyState::Stopped);
+
+    let mut started = None;
+    let mut finished = None;
+    for k in 0..2000 {
+        let c = rig.command().trajectory("move").unwrap();
+        rig.step(&[c]);
+        if has_event(&rig, EventKind::TrajectoryStarted, Reason::None) {
+            started = Some((k, rig.now));
+            assert!((x(&rig) - 2.02).abs() < 1e-9);
+        }
+        let done = has_event(&rig, EventKind::TrajectoryFinished, Reason::None);
+        if let Some((_, t0)) = started {
+            // The setpoint is the trajectory's sample since the start.
+            let sp = traj.sample((rig.now - t0) as f64 * 1e-9);
+            assert!((x(&rig) - sp.plate_position.x).abs() < 1e-9);
+            assert_eq!(rig.out.telemetry.mode(), Ok(cdpr_msgs::CommandMode::Trajectory));
+        }
+        if done {
+            finished = Some(k);
+            break;
+        }
+    }
+    let (k0, _) = started.expect("the trajectory started");
+    let k1 = finished.expect("the trajectory finished");
+    assert!((495..=505).contains(&(k1 - k0)), "played {} ticks", k1 - k0);
+    assert!((x(&rig) - 2.07).abs() < 1e-9);
+    assert_eq!(state(&rig), SafetyState::Ok);
+    assert!(rig.out.setpoint.enabled());
+    // The same command again holds the end; it does not restart the playback.
+    for _ in 0..300 {
+        let c = rig.command().trajectory("move").unwrap();
+        rig.step(&[c]);
+        assert!(!has_event(&rig, EventKind::TrajectoryStarted, Reason::None));
+        assert!((x(&rig) - 2.07).abs() < 1e-9);
+        assert_eq!(state(&rig), SafetyState::Ok);
+    }
+    // Another mode ends it.
+    rig.velocity([-0.1, 0.0, 0.0]);
+    assert_eq!(rig.out.telemetry.mode(), Ok(cdpr_msgs::CommandMode::Velocity));
 }

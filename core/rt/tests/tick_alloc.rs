@@ -1,4 +1,4 @@
-//! No allocation in 10,000 ticks with commands and feedback.
+//! No allocation in 10,000 ticks with commands (a trajectory among them) and feedback.
 
 mod common;
 mod support;
@@ -8,15 +8,26 @@ static GLOBAL: common::Counting = common::Counting;
 
 #[test]
 fn ten_thousand_ticks_allocate_nothing() {
-    let mut rig = support::Rig::new();
+    let mut rig = support::Rig::with_trajectories(vec![("move".into(), support::move_trajectory())]);
     // Warm up (first ticks may not be representative of the loop: none should allocate,
     // but construction did).
     for _ in 0..10 {
         rig.velocity([0.05, 0.0, 0.0]);
     }
     let before = common::allocs();
+    let mut played = (false, false);
     for k in 0..10_000u32 {
         let v = if (k / 2000) % 2 == 0 { 0.05 } else { -0.05 };
+        if k < 1500 {
+            // Go to the trajectory's start, then play it.
+            let c = rig.command().trajectory("move").unwrap();
+            rig.step(&[c]);
+            for e in rig.out.events() {
+                played.0 |= e.kind() == Ok(cdpr_msgs::EventKind::TrajectoryStarted);
+                played.1 |= e.kind() == Ok(cdpr_msgs::EventKind::TrajectoryFinished);
+            }
+            continue;
+        }
         match k % 1000 {
             500 => {
                 let c = rig.command().velocity([f64::NAN, 0.0, 0.0], [0.0; 3], [0.0; 3]);
@@ -36,6 +47,7 @@ fn ten_thousand_ticks_allocate_nothing() {
     }
     let n = common::allocs() - before;
     assert_eq!(n, 0, "{n} allocations in 10,000 ticks");
+    assert_eq!(played, (true, true), "the trajectory played");
     assert!(rig.out.telemetry.has(cdpr_msgs::Telemetry::ESTIMATE_VALID));
     assert_eq!(rig.out.telemetry.safety_state(), Ok(cdpr_msgs::SafetyState::Ok));
 }

@@ -3,13 +3,7 @@
 use super::*;
 
 impl CoreTick {
-    pub(super) fn fill_telemetry(
-        &mut self,
-        now_ns: u64,
-        period_ns: u64,
-        compute_ns: u64,
-        out: &mut TickOutputs,
-    ) {
+    pub(super) fn fill_telemetry(&mut self, now_ns: u64, out: &mut TickOutputs) {
         let c = &self.control;
         let t = &mut out.telemetry;
         t.timestamp_ns = now_ns;
@@ -17,7 +11,10 @@ impl CoreTick {
         self.telemetry_seq = self.telemetry_seq.wrapping_add(1);
         t.mode = self.active.mode().code();
         t.safety_state = state_code(self.safety.state()).code();
-        t.reason = if self.feedback.is_none() && self.safety.state() == ModelState::Stopped {
+        t.reason = if self.feedback_fault != 0 && self.safety.state() != ModelState::EstopLatched {
+            // The drive reports a fault: its feedback is not used.
+            Reason::DriveFault.code()
+        } else if self.feedback.is_none() && self.safety.state() == ModelState::Stopped {
             // Waiting for the drive's first feedback.
             Reason::FeedbackLost.code()
         } else if self.clamped && self.safety.state() == ModelState::Ok {
@@ -93,8 +90,9 @@ impl CoreTick {
             t.tilt_measured = tilt;
             t.set(Telemetry::TILT_MEASURED_VALID, true);
         }
-        t.period_ns = period_ns;
-        t.jitter_ns = period_ns.abs_diff(self.cfg.period_ns);
-        t.compute_ns = compute_ns;
+        let w = self.stats.window(self.cfg.period_ns);
+        t.period_ns = w.mean_period_ns;
+        t.jitter_ns = w.max_jitter_ns;
+        t.compute_ns = w.max_compute_ns;
     }
 }

@@ -19,14 +19,21 @@ pub struct Rig {
     pub now: u64,
     pub seq: u32,
     pub feedback_on: bool,
+    /// Period of the next ticks (ns) and the compute time the loop reports for them.
+    pub period_ns: u64,
+    pub compute_ns: u64,
 }
 
 impl Rig {
     pub fn new() -> Self {
+        Self::with_trajectories(Vec::new())
+    }
+
+    pub fn with_trajectories(trajectories: Vec<(String, cdpr_model::trajectory::Trajectory)>) -> Self {
         let robot = robot();
         let mut cfg = TickConfig::for_robot(&robot, 1000.0);
         cfg.home = cdpr_model::Vector3::new(2.0, 1.75, 1.6);
-        let tick = CoreTick::new(&robot, cfg);
+        let tick = CoreTick::with_trajectories(&robot, cfg, trajectories);
         let mut feedback = DriveFeedback {
             valid: DriveFeedback::IMU_GYRO | DriveFeedback::IMU_ORIENTATION,
             imu_orientation: IDENTITY_QUATERNION,
@@ -40,6 +47,8 @@ impl Rig {
             now: 0,
             seq: 0,
             feedback_on: true,
+            period_ns: MS,
+            compute_ns: 0,
         }
     }
 
@@ -50,13 +59,13 @@ impl Rig {
 
     /// One tick with `commands`; the drive then applies the setpoint.
     pub fn step(&mut self, commands: &[OperatorCommand]) {
-        self.now += MS;
+        self.now += self.period_ns;
         self.feedback.sequence = self.feedback.sequence.wrapping_add(1);
         self.feedback.timestamp_ns = self.now;
         let inputs = TickInputs {
             commands,
             feedback: self.feedback_on.then_some(&self.feedback),
-            last_compute_ns: 0,
+            last_compute_ns: self.compute_ns,
         };
         self.tick.step(self.now, &inputs, &mut self.out);
         if self.out.publish_setpoint && self.out.setpoint.enabled() {
@@ -70,4 +79,19 @@ impl Rig {
         let c = self.command().velocity(v, [0.0; 3], [0.0, 0.0, 0.5]);
         self.step(&[c]);
     }
+}
+
+/// A short test trajectory near the rig's home: 5 cm along x in 0.5 s.
+pub const MOVE: &str = r#"
+description = "test: 5 cm along x"
+[start]
+plate_position = [2.02, 1.75, 1.6]
+[[segments]]
+duration = 0.5
+plate_position = [2.07, 1.75, 1.6]
+sphere = "still"
+"#;
+
+pub fn move_trajectory() -> cdpr_model::trajectory::Trajectory {
+    cdpr_model::trajectory::Trajectory::from_toml_str(MOVE, "move").unwrap()
 }

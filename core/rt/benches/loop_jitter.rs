@@ -1,0 +1,214 @@
+//! Loop jitter of the 1 kHz core loop (issue 5): the `run_core` loop (receive, `CoreTick::step`,
+//! publish, `node.wait` to the next period) on an isolated iceoryx2 prefix, with a
+//! `SimDrive` thread at 1 kHz (the `run_drive` loop) and a client thread sending a velocity
+//! command every 20 ms that moves the plate back and forth. Every tick's start is recorded:
+//! period jitter = |period - 1 ms|.
+//!
+//! Two runs: `sleep` (exactly `run_core`'s pacing: `node.wait` until the next period) and
+//! `spin` (`node.wait` until 300 µs before it, then spin; the sleep's cross-core wake-up
+//! of ~80 µs on this VM is then hidden).
+//!
+//! `cargo bench -p cdpr-rt --bench loop_jitter` (env `CDPR_JITTER_SECS`, default 60 s per
+//! run; `CDPR_JITTER_MODES`, default `sleep,spin`).
+
+mod common;
+
+use std::hint::spin_loop;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use cdpr_rt::ipc::{node, wait, ClientPorts, Config, CorePorts, DrivePorts, PORT_SETTINGS};
+use cdpr_rt::msgs::{DriveFeedback, DriveSetpoint, OperatorCommand, SafetyState, ServiceNames};
+use cdpr_rt::{CoreTick, Drive, SimDrive, TickConfig, TickInputs, TickOutputs};
+use common::{header, row, Stats};
+
+const SPIN_TAIL: Duration = Duration::from_micros(300);
+
+struct Run {
+    periods: Vec<u64>,
+    jitter: Vec<u64>,
+    compute: Vec<u64>,
+    late: usize,
+    tick_overruns: u32,
+    ok_ticks: usize,
+}
+
+fn run(config: &Config, secs: f64, spin: bool, robot_name: &str) -> Run {
+    let robot = common::robot();
+    let cfg = TickConfig::for_robot(&robot, 1000.0);
+    let names = ServiceNames::new(robot_name).unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let ticks = (secs * 1000.0) as usize;
+
+    // The drive (SimDrive) at 1 kHz.
+    let drive = {
+        let (config, names, stop) = (config.clone(), names.clone(), stop.clone());
+        let mut sim = SimDrive::new(&robot, cfg.home, cfg.controller).unwrap();
+        std::thread::spawn(move || {
+            let node = node("bench-drive", &config).unwrap();
+            let ports = DrivePorts::open(&node, &names).unwrap();
+            let mut setpoint: Option<DriveSetpoint> = None;
+            let mut fb = DriveFeedback::default();
+            let period = Duration::from_millis(1);
+            let t0 = Instant::now();
+            let (mut next, mut last) = (t0, t0);
+            let mut first = true;
+            while !stop.load(Ordering::Relaxed) {
+                let now = Instant::now();
+                let dt = if first { 1e-3 } else { (now - last).as_secs_f64() };
+                first = false;
+                last = now;
+                let fresh = ports.receive_setpoint(&mut setpoint).unwrap();
+                let sp = if fresh { setpoint.as_ref() } else { None };
+                sim.step((now - t0).as_nanos() as u64, dt, sp, &mut fb);
+                ports.publish_feedback(&fb).unwrap();
+                next += period;
+                let now = Instant::now();
+                if next < now {
+                    next = now;
+                }
+                if !wait(&node, next - now) {
+                    break;
+                }
+            }
+        })
+    };
+
+    // The client: a velocity command every 20 ms.
+    let client = {
+        let (config, names, stop) = (config.clone(), names.clone(), stop.clone());
+        std::thread::spawn(move || {
+            let node = node("bench-client", &config).unwrap();
+            let ports = ClientPorts::open(&node, &names).unwrap();
+            let t0 = Instant::now();
+            let mut seq = 0;
+            let mut tel = None;
+            while !stop.load(Ordering::Relaxed) {
+                seq += 1;
+                let t = t0.elapsed();
+                let v = 0.1 * (core::f64::consts::TAU * t.as_secs_f64() / 4.0).sin();
+                let c = OperatorCommand::new("bench", seq, t.as_nanos() as u64)
+                    .unwrap()
+                    .velocity([v, 0.0, 0.0], [0.0; 3], [0.0; 3]);
+                ports.send_command(&c).unwrap();
+                ports.receive_telemetry(&mut tel).unwrap();
+                while ports.receive_event().unwrap().is_some() {}
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        })
+    };
+
+    // The core, on this thread.
+    let node = node("bench-core", config).unwrap();
+    let ports = CorePorts::open(&node, &names).unwrap();
+    let mut tick = CoreTick::new(&robot, cfg);
+    let mut out = TickOutputs::default();
+    let mut commands = [OperatorCommand::default(); PORT_SETTINGS.command_buffer];
+    let mut feedback: Option<DriveFeedback> = None;
+    let period = Duration::from_nanos(cfg.period_ns);
+    let mut starts: Vec<Instant> = Vec::with_capacity(ticks + 1);
+    let mut compute: Vec<u64> = Vec::with_capacity(ticks + 1);
+    let mut ok_ticks = 0;
+    // Let the drive and client come up.
+    std::thread::sleep(Duration::from_millis(200));
+    let t0 = Instant::now();
+    let mut next = t0;
+    let mut last_compute = 0u64;
+    for _ in 0..=ticks {
+        let start = Instant::now();
+        starts.push(start);
+        let now_ns = (start - t0).as_nanos() as u64;
+        let n = ports.receive_commands(&mut commands).unwrap();
+        ports.receive_feedback(&mut feedback).unwrap();
+        let inputs = TickInputs {
+            commands: &commands[..n],
+            feedback: feedback.as_ref(),
+            last_compute_ns: last_compute,
+        };
+        tick.step(now_ns, &inputs, &mut out);
+        ports.publish(&out).unwrap();
+        last_compute = start.elapsed().as_nanos() as u64;
+        compute.push(last_compute);
+        ok_ticks += usize::from(out.telemetry.safety_state() == Ok(SafetyState::Ok));
+        next += period;
+        let now = Instant::now();
+        if next < now {
+            next = now;
+        }
+        if spin {
+            let remaining = next - now;
+            if remaining > SPIN_TAIL && !wait(&node, remaining - SPIN_TAIL) {
+                break;
+            }
+            while Instant::now() < next {
+                spin_loop();
+            }
+        } else if !wait(&node, next - now) {
+            break;
+        }
+    }
+    stop.store(true, Ordering::Relaxed);
+    drive.join().unwrap();
+    client.join().unwrap();
+    let nominal = cfg.period_ns as i64;
+    let periods: Vec<u64> = starts
+        .windows(2)
+        .map(|w| (w[1] - w[0]).as_nanos() as u64)
+        .collect();
+    let jitter = periods
+        .iter()
+        .map(|&p| (p as i64 - nominal).unsigned_abs())
+        .collect();
+    let late = periods.iter().filter(|&&p| p >= 2 * cfg.period_ns).count();
+    Run {
+        periods,
+        jitter,
+        compute,
+        late,
+        tick_overruns: out.telemetry.overruns,
+        ok_ticks,
+    }
+}
+
+fn main() {
+    let secs = common::env_secs("CDPR_JITTER_SECS", 60.0);
+    let modes = std::env::var("CDPR_JITTER_MODES").unwrap_or_else(|_| "sleep,spin".into());
+    let config = cdpr_rt::msgs::isolated_config("bench_jitter").unwrap();
+    for mode in modes.split(',') {
+        let spin = match mode {
+            "sleep" => false,
+            "spin" => true,
+            other => panic!("unknown mode {other}"),
+        };
+        let mut r = run(&config, secs, spin, &format!("benchjitter{mode}"));
+        let n = r.periods.len();
+        let mean = r.periods.iter().sum::<u64>() as f64 / n as f64;
+        let (p, j, c) = (
+            Stats::of(&mut r.periods),
+            Stats::of(&mut r.jitter),
+            Stats::of(&mut r.compute),
+        );
+        println!(
+            "\nmode {mode}{}: {secs} s at 1 kHz, {n} periods, mean period {:.2} µs",
+            if spin {
+                " (300 µs spin-wait tail)"
+            } else {
+                " (node.wait, as run_core)"
+            },
+            mean / 1e3
+        );
+        header("per tick");
+        row("period", &p);
+        row("period jitter, abs(period − 1 ms)", &j);
+        row("compute (receive + step + publish)", &c);
+        let over = r.jitter.iter().filter(|&&x| x > 200_000).count();
+        println!(
+            "jitter > 200 µs: {over} ticks; late ticks (period >= 2 ms): {}; tick overruns (compute > period): {}; state Ok in {}/{} ticks",
+            r.late,
+            r.tick_overruns,
+            r.ok_ticks,
+            n + 1
+        );
+    }
+}
