@@ -27,7 +27,7 @@ use cdpr_rt::msgs::{
     isolated_config, DriveFeedback, DriveSetpoint, OperatorCommand, ServiceNames, Telemetry,
     IDENTITY_QUATERNION,
 };
-use cdpr_rt::{CoreTick, TickConfig, TickInputs, TickOutputs};
+use cdpr_rt::{CoreCycle, CoreTick, TickConfig, TickOutputs};
 use common::{header, row, Stats};
 use iceoryx2::prelude::*;
 
@@ -193,25 +193,12 @@ fn through_loop(config: &Config, secs: f64) -> (Vec<u64>, Vec<u64>, u64) {
             let mut tick = tick;
             let node = node("bench-core", &config).unwrap();
             let ports = CorePorts::open(&node, &names).unwrap();
-            let mut out = TickOutputs::default();
-            let mut commands = [OperatorCommand::default(); PORT_SETTINGS.command_buffer];
-            let mut feedback: Option<DriveFeedback> = None;
             let period = Duration::from_nanos(cfg.period_ns);
             let mut next = Instant::now();
-            let mut last_compute = 0;
+            let mut cycle = CoreCycle::new(t0);
+            let mut overruns = 0;
             while !stop.load(Ordering::Relaxed) {
-                let start = Instant::now();
-                let now_ns = (start - t0).as_nanos() as u64;
-                let n = ports.receive_commands(&mut commands).unwrap();
-                ports.receive_feedback(&mut feedback).unwrap();
-                let inputs = TickInputs {
-                    commands: &commands[..n],
-                    feedback: feedback.as_ref(),
-                    last_compute_ns: last_compute,
-                };
-                tick.step(now_ns, &inputs, &mut out);
-                ports.publish(&out).unwrap();
-                last_compute = start.elapsed().as_nanos() as u64;
+                overruns = cycle.run(&mut tick, &ports).unwrap().0.telemetry.overruns;
                 next += period;
                 let now = Instant::now();
                 if next < now {
@@ -221,7 +208,7 @@ fn through_loop(config: &Config, secs: f64) -> (Vec<u64>, Vec<u64>, u64) {
                     break;
                 }
             }
-            out.telemetry.overruns
+            overruns
         })
     };
     let cnode = node("bench-client", config).unwrap();

@@ -18,9 +18,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use cdpr_rt::ipc::{node, wait, ClientPorts, Config, CorePorts, DrivePorts, PORT_SETTINGS};
+use cdpr_rt::ipc::{node, wait, ClientPorts, Config, CorePorts, DrivePorts};
 use cdpr_rt::msgs::{DriveFeedback, DriveSetpoint, OperatorCommand, SafetyState, ServiceNames};
-use cdpr_rt::{CoreTick, Drive, SimDrive, TickConfig, TickInputs, TickOutputs};
+use cdpr_rt::{CoreCycle, CoreTick, Drive, SimDrive, TickConfig};
 use common::{header, row, Stats};
 
 const SPIN_TAIL: Duration = Duration::from_micros(300);
@@ -103,9 +103,6 @@ fn run(config: &Config, secs: f64, spin: bool, robot_name: &str) -> Run {
     let node = node("bench-core", config).unwrap();
     let ports = CorePorts::open(&node, &names).unwrap();
     let mut tick = CoreTick::new(&robot, cfg);
-    let mut out = TickOutputs::default();
-    let mut commands = [OperatorCommand::default(); PORT_SETTINGS.command_buffer];
-    let mut feedback: Option<DriveFeedback> = None;
     let period = Duration::from_nanos(cfg.period_ns);
     let mut starts: Vec<Instant> = Vec::with_capacity(ticks + 1);
     let mut compute: Vec<u64> = Vec::with_capacity(ticks + 1);
@@ -114,22 +111,13 @@ fn run(config: &Config, secs: f64, spin: bool, robot_name: &str) -> Run {
     std::thread::sleep(Duration::from_millis(200));
     let t0 = Instant::now();
     let mut next = t0;
-    let mut last_compute = 0u64;
+    let mut cycle = CoreCycle::new(t0);
+    let mut tick_overruns = 0;
     for _ in 0..=ticks {
-        let start = Instant::now();
-        starts.push(start);
-        let now_ns = (start - t0).as_nanos() as u64;
-        let n = ports.receive_commands(&mut commands).unwrap();
-        ports.receive_feedback(&mut feedback).unwrap();
-        let inputs = TickInputs {
-            commands: &commands[..n],
-            feedback: feedback.as_ref(),
-            last_compute_ns: last_compute,
-        };
-        tick.step(now_ns, &inputs, &mut out);
-        ports.publish(&out).unwrap();
-        last_compute = start.elapsed().as_nanos() as u64;
+        starts.push(Instant::now());
+        let (out, last_compute) = cycle.run(&mut tick, &ports).unwrap();
         compute.push(last_compute);
+        tick_overruns = out.telemetry.overruns;
         ok_ticks += usize::from(out.telemetry.safety_state() == Ok(SafetyState::Ok));
         next += period;
         let now = Instant::now();
@@ -166,7 +154,7 @@ fn run(config: &Config, secs: f64, spin: bool, robot_name: &str) -> Run {
         jitter,
         compute,
         late,
-        tick_overruns: out.telemetry.overruns,
+        tick_overruns,
         ok_ticks,
     }
 }

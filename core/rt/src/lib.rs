@@ -14,4 +14,5 @@ pub mod tick;
 
 pub use cdpr_msgs as msgs;
 pub use drive::{Drive, SimDrive};
+pub use run::CoreCycle;
 pub use tick::{CoreTick, TickConfig, TickInputs, TickOutputs, MAX_EVENTS};

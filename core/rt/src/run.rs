@@ -28,6 +28,48 @@ fn pace(
     wait(node, *next - now)
 }
 
+/// The transport half of one core tick: receive the commands and the newest feedback, run
+/// [`CoreTick::step`] on the clock since `t0`, publish what it produced, and time it (the
+/// compute time goes into the next tick's telemetry). The buffers are made once, here.
+/// `cdpr core` and the benchmarks run exactly this.
+pub struct CoreCycle {
+    commands: [OperatorCommand; PORT_SETTINGS.command_buffer],
+    feedback: Option<DriveFeedback>,
+    out: TickOutputs,
+    t0: Instant,
+    last_compute_ns: u64,
+}
+
+impl CoreCycle {
+    /// A cycle whose clock starts at `t0`.
+    pub fn new(t0: Instant) -> Self {
+        Self {
+            commands: [OperatorCommand::default(); PORT_SETTINGS.command_buffer],
+            feedback: None,
+            out: TickOutputs::default(),
+            t0,
+            last_compute_ns: 0,
+        }
+    }
+
+    /// One tick; returns its outputs (as published) and its compute time (ns).
+    pub fn run(&mut self, tick: &mut CoreTick, ports: &CorePorts) -> Result<(&TickOutputs, u64), IpcError> {
+        let start = Instant::now();
+        let now_ns = (start - self.t0).as_nanos() as u64;
+        let n = ports.receive_commands(&mut self.commands)?;
+        ports.receive_feedback(&mut self.feedback)?;
+        let inputs = TickInputs {
+            commands: &self.commands[..n],
+            feedback: self.feedback.as_ref(),
+            last_compute_ns: self.last_compute_ns,
+        };
+        tick.step(now_ns, &inputs, &mut self.out);
+        ports.publish(&self.out)?;
+        self.last_compute_ns = start.elapsed().as_nanos() as u64;
+        Ok((&self.out, self.last_compute_ns))
+    }
+}
+
 /// Runs the core until SIGINT/SIGTERM. Returns the number of ticks run.
 pub fn run_core(
     robot: &Robot,
@@ -53,28 +95,14 @@ pub fn run_core_with(
     if let Some(req) = rt {
         crate::rt::apply(req);
     }
-    let mut out = TickOutputs::default();
-    let mut commands = [OperatorCommand::default(); PORT_SETTINGS.command_buffer];
-    let mut feedback: Option<DriveFeedback> = None;
     let period = Duration::from_nanos(cfg.period_ns);
     let t0 = Instant::now();
     let mut next = t0;
-    let mut last_compute = 0u64;
+    let mut cycle = CoreCycle::new(t0);
     let mut ticks = 0u64;
     tracing::info!(robot = names.robot(), period_ns = cfg.period_ns, "core running");
     loop {
-        let start = Instant::now();
-        let now_ns = (start - t0).as_nanos() as u64;
-        let n = ports.receive_commands(&mut commands)?;
-        ports.receive_feedback(&mut feedback)?;
-        let inputs = TickInputs {
-            commands: &commands[..n],
-            feedback: feedback.as_ref(),
-            last_compute_ns: last_compute,
-        };
-        tick.step(now_ns, &inputs, &mut out);
-        ports.publish(&out)?;
-        last_compute = start.elapsed().as_nanos() as u64;
+        cycle.run(&mut tick, &ports)?;
         ticks += 1;
         if !pace(&node, &mut next, period) {
             break;

@@ -1,5 +1,7 @@
 //! No allocation in 10,000 ticks with commands (a trajectory among them) and feedback.
 
+// The counting allocator is the model crate's, shared rather than copied.
+#[path = "../../model/tests/common/mod.rs"]
 mod common;
 mod support;
 
