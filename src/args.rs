@@ -37,6 +37,44 @@ impl ConfigArg {
 }
 
 /// Parses `N` comma-separated finite numbers, e.g. `1.5,2,-0.3`.
+/// Zenoh connection arguments, named as in zenoh's own examples.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ZenohArgs {
+    /// A Zenoh JSON5 config file (see configs/zenoh/). Without one, cdpr stays on loopback
+    /// with multicast scouting off.
+    #[arg(long = "zenoh-config", value_name = "FILE")]
+    pub zenoh_config: Option<PathBuf>,
+    /// Override one Zenoh config key, VALUE in JSON5 (repeatable), e.g.
+    /// `--cfg 'scouting/multicast/enabled:true'`.
+    #[arg(long = "cfg", value_name = "KEY:VALUE")]
+    pub cfg: Vec<String>,
+    /// An endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeatable).
+    #[arg(short = 'l', long = "listen", value_name = "ENDPOINT")]
+    pub listen: Vec<String>,
+    /// An endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).
+    #[arg(short = 'e', long = "connect", value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// Zenoh session mode.
+    #[arg(long, value_parser = ["peer", "client", "router"])]
+    pub mode: Option<String>,
+}
+
+impl ZenohArgs {
+    pub fn options(&self) -> cdpr_zenoh::ZenohOptions {
+        cdpr_zenoh::ZenohOptions {
+            config: self.zenoh_config.clone(),
+            cfg: self.cfg.clone(),
+            listen: self.listen.clone(),
+            connect: self.connect.clone(),
+            mode: self.mode.clone(),
+        }
+    }
+
+    pub fn build(&self, role: cdpr_zenoh::Role) -> Result<zenoh::Config> {
+        Ok(self.options().build(role)?)
+    }
+}
+
 pub fn parse_floats<const N: usize>(s: &str, what: &str) -> Result<[f64; N]> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != N {

@@ -31,6 +31,14 @@ enum Command {
     Core(cmd::core::CoreArgs),
     /// The plant simulator as a drive process on the iceoryx2 drive services.
     Sim(cmd::sim::SimArgs),
+    /// The Zenoh bridge: remote commands in (with arbitration), telemetry out.
+    Bridge(cmd::bridge::BridgeArgs),
+    /// A remote operator over Zenoh: scripted commands, or `keys` for keyboard teleop.
+    Teleop(cmd::teleop::TeleopArgs),
+    /// The terminal UI: tensions, pose, sphere rates, loop health; operator console.
+    Tui(cmd::tui::TuiArgs),
+    /// Everything on the simulated robot: core + sim + bridge + TUI (or --headless).
+    Up(cmd::up::UpArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -43,6 +51,10 @@ fn main() -> std::process::ExitCode {
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Core(a) => cmd::core::run(a),
         Command::Sim(a) => cmd::sim::run(a),
+        Command::Bridge(a) => cmd::bridge::run(a),
+        Command::Teleop(a) => cmd::teleop::run(a),
+        Command::Tui(a) => cmd::tui::run(a),
+        Command::Up(a) => cmd::up::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

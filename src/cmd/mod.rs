@@ -1,6 +1,7 @@
 //! One module per subcommand: turn arguments into library calls and results into text.
 
 pub mod arrange;
+pub mod bridge;
 pub mod core;
 pub mod equilibrium;
 pub mod equilibrium_ws;
@@ -9,4 +10,8 @@ pub mod pose;
 pub mod progress;
 pub mod sim;
 pub mod simulate;
+pub mod teleop;
+pub mod tui;
+pub mod tui_link;
+pub mod up;
 pub mod workspace;

@@ -6,6 +6,10 @@
 //! least-squares fallback — in Full mode that is every pose) and `feasible` (wrenches
 //! balanced by random in-bound tensions: the cost of a successful solve).
 //!
+//! `capacity/*` measures `TensionSolver::capacity_margin` (the real-time loop calls it up to
+//! twice per tick) on the same pose sets: Plate mode (null space of dimension 2, the LP
+//! case that matters) on both wrench sets, and Full mode (dimension 0) for the floor.
+//!
 //! Besides criterion's estimates, a per-call latency table (median and p99 over 200,000
 //! individually timed calls, timer overhead of ~20-40 ns included) is printed first,
 //! because tail latency matters for the real-time loop and criterion reports neither.
@@ -81,6 +85,13 @@ const CASES: [(&str, bool, Mode, Option<Method>); 10] = [
     ("full/is-feasible/gravity", false, Mode::Full, None),
 ];
 
+/// The `capacity_margin` cases: name, wrench set, mode.
+const CAPACITY: [(&str, bool, Mode); 3] = [
+    ("capacity/plate/feasible", true, Mode::Plate),
+    ("capacity/plate/gravity", false, Mode::Plate),
+    ("capacity/full/feasible", true, Mode::Full),
+];
+
 fn call(solver: &mut TensionSolver, robot: &Robot, e: &Eval, mode: Mode, method: Option<Method>) -> f64 {
     match method {
         Some(m) => solver.solve(robot, e, mode, m).residual,
@@ -104,19 +115,34 @@ fn latency_table(robot: &Robot, sets: &[Vec<Eval>; 2]) {
                 None => solver.is_feasible(robot, e, mode),
             })
             .count();
-        for e in set.iter().cycle().take(20_000) {
-            black_box(call(&mut solver, robot, black_box(e), mode, method));
-        }
-        let mut v: Vec<u32> = Vec::with_capacity(200_000);
-        for e in set.iter().cycle().take(200_000) {
-            let t = Instant::now();
-            black_box(call(&mut solver, robot, black_box(e), mode, method));
-            v.push(t.elapsed().as_nanos() as u32);
-        }
-        v.sort_unstable();
-        let (median, p99) = (v[v.len() / 2], v[v.len() * 99 / 100]);
+        let (median, p99) = time_calls(set, |e| call(&mut solver, robot, e, mode, method));
         println!("{name:<40} {median:>10} {p99:>10} {:>7}/{N_POSES}", ok);
     }
+    for (name, feasible, mode) in CAPACITY {
+        let set = &sets[feasible as usize];
+        let ok = set
+            .iter()
+            .filter(|e| solver.capacity_margin(robot, e, mode).is_some())
+            .count();
+        let (median, p99) = time_calls(set, |e| solver.capacity_margin(robot, e, mode).unwrap_or(-1.0));
+        println!("{name:<40} {median:>10} {p99:>10} {:>7}/{N_POSES}", ok);
+    }
+}
+
+/// Median and p99 (ns) of `f` over 200,000 individually timed calls cycling through `set`,
+/// after 20,000 warm-up calls.
+fn time_calls(set: &[Eval], mut f: impl FnMut(&Eval) -> f64) -> (u32, u32) {
+    for e in set.iter().cycle().take(20_000) {
+        black_box(f(black_box(e)));
+    }
+    let mut v: Vec<u32> = Vec::with_capacity(200_000);
+    for e in set.iter().cycle().take(200_000) {
+        let t = Instant::now();
+        black_box(f(black_box(e)));
+        v.push(t.elapsed().as_nanos() as u32);
+    }
+    v.sort_unstable();
+    (v[v.len() / 2], v[v.len() * 99 / 100])
 }
 
 fn bench(c: &mut Criterion) {
@@ -131,6 +157,16 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 i = (i + 1) % N_POSES;
                 black_box(call(&mut solver, &robot, black_box(&set[i]), mode, method))
+            })
+        });
+    }
+    for (name, feasible, mode) in CAPACITY {
+        let set = &sets[feasible as usize];
+        let mut i = 0;
+        c.bench_function(&format!("tension/{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) % N_POSES;
+                black_box(solver.capacity_margin(&robot, black_box(&set[i]), mode))
             })
         });
     }

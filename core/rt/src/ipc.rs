@@ -120,6 +120,9 @@ pub fn wait(node: &Node<ipc::Service>, cycle: Duration) -> bool {
     }
 }
 
+/// The node type of every cdpr process (for crates that do not depend on iceoryx2 directly).
+pub type IpcNode = Node<ipc::Service>;
+
 type Pub<T> = Publisher<ipc::Service, T, ()>;
 type Sub<T> = Subscriber<ipc::Service, T, ()>;
 

@@ -1,0 +1,101 @@
+//! "Can I go there?": the workspace and tension check of a pose, for the `check` queryable.
+//!
+//! The bridge does no robot maths of its own: this is the model's tension distribution and
+//! capacity margin, with the same margin the core's safety keeps, so a pose the check
+//! accepts is one the core will not clamp at rest.
+
+use cdpr_json::{PoseCheckReply, PoseCheckRequest};
+use cdpr_model::tension::{Method, Mode, TensionSolver};
+use cdpr_model::{Pose, Robot, Vector3};
+
+/// Checks `req` against `robot`, keeping at least `min_margin` newtons of capacity margin.
+pub fn check_pose(
+    robot: &Robot,
+    solver: &mut TensionSolver,
+    min_margin: f64,
+    req: &PoseCheckRequest,
+) -> PoseCheckReply {
+    let p = Vector3::from(req.position);
+    let inside_bounds = (0..3).all(|i| robot.workspace_min[i] <= p[i] && p[i] <= robot.workspace_max[i]);
+    let r = req
+        .orientation
+        .map(|q| cdpr_rt::convert::matrix_of(&q))
+        .unwrap_or_else(cdpr_model::Matrix3::identity);
+    let mut reply = PoseCheckReply {
+        reachable: false,
+        inside_bounds,
+        feasible: false,
+        tension_margin: None,
+        tensions: None,
+        reason: None,
+    };
+    let eval = match robot.eval(&Pose { p, r }, &Vector3::zeros()) {
+        Ok(e) => e,
+        Err(e) => {
+            reply.reason = Some(format!("the model cannot evaluate this pose: {e}"));
+            return reply;
+        }
+    };
+    let t = solver.solve(robot, &eval, Mode::Plate, Method::MinNorm);
+    reply.feasible = t.feasible;
+    if t.feasible {
+        let mut tensions = [0.0; 8];
+        tensions.copy_from_slice(t.tensions.as_slice());
+        reply.tensions = Some(tensions);
+    }
+    let margin = solver.capacity_margin(robot, &eval, Mode::Plate);
+    reply.tension_margin = margin;
+    let margin_ok = margin.is_some_and(|m| m >= min_margin);
+    reply.reachable = inside_bounds && t.feasible && margin_ok;
+    reply.reason = if !inside_bounds {
+        Some("outside the workspace box of the robot config".into())
+    } else if !t.feasible {
+        Some("no cable tensions within [t_min, t_max] hold the plate here".into())
+    } else if !margin_ok {
+        Some(format!(
+            "tension capacity margin below the {min_margin} N the core keeps"
+        ))
+    } else {
+        None
+    };
+    reply
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centre_is_reachable_and_outside_is_not() {
+        let robot = Robot::default_robot();
+        let mut s = TensionSolver::new(&robot);
+        let c = (robot.workspace_min + robot.workspace_max) * 0.5;
+        let ok = check_pose(
+            &robot,
+            &mut s,
+            0.5,
+            &PoseCheckRequest {
+                position: c.into(),
+                orientation: None,
+            },
+        );
+        assert!(ok.reachable, "{ok:?}");
+        assert!(ok
+            .tensions
+            .unwrap()
+            .iter()
+            .all(|t| *t >= robot.t_min - 1e-9 && *t <= robot.t_max + 1e-9));
+        let far = robot.workspace_max + Vector3::new(1.0, 0.0, 0.0);
+        let bad = check_pose(
+            &robot,
+            &mut s,
+            0.5,
+            &PoseCheckRequest {
+                position: far.into(),
+                orientation: None,
+            },
+        );
+        assert!(!bad.reachable && !bad.inside_bounds);
+        assert!(bad.reason.unwrap().contains("workspace box"));
+    }
+}

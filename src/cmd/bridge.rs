@@ -1,0 +1,92 @@
+//! `cdpr bridge`: the Zenoh bridge process (remote commands in, telemetry out).
+
+use crate::args::{ConfigArg, ZenohArgs};
+use crate::cmd::core::PREFIX_ENV;
+use anyhow::{Context, Result};
+use cdpr_rt::msgs::ServiceNames;
+use cdpr_zenoh::arbiter::LeaseLimits;
+use cdpr_zenoh::{BridgeOptions, Role};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct BridgeArgs {
+    #[command(flatten)]
+    pub config: ConfigArg,
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+    /// Robot name of the services (default: the config's name).
+    #[arg(long, value_name = "NAME")]
+    pub robot: Option<String>,
+    /// Rate of the `state` and `tensions` publications.
+    #[arg(long, value_name = "HZ", default_value_t = 100.0)]
+    pub state_rate: f64,
+    /// Control lease granted when an operator asks for none.
+    #[arg(long, value_name = "S", default_value_t = 2.0)]
+    pub lease: f64,
+    /// Longest control lease granted.
+    #[arg(long, value_name = "S", default_value_t = 30.0)]
+    pub max_lease: f64,
+    /// iceoryx2 prefix (isolates parallel systems; default: $CDPR_ICEORYX_PREFIX or iceoryx2's).
+    #[arg(long, value_name = "PREFIX")]
+    pub iceoryx_prefix: Option<String>,
+}
+
+impl BridgeArgs {
+    fn options(&self) -> Result<BridgeOptions> {
+        let pos = |v: f64, what: &str| {
+            anyhow::ensure!(
+                v.is_finite() && v > 0.0,
+                "{what} must be a positive number, got {v}"
+            );
+            Ok(())
+        };
+        pos(self.state_rate, "--state-rate")?;
+        pos(self.lease, "--lease")?;
+        pos(self.max_lease, "--max-lease")?;
+        anyhow::ensure!(
+            self.lease <= self.max_lease,
+            "--lease {} is longer than --max-lease {}",
+            self.lease,
+            self.max_lease
+        );
+        Ok(BridgeOptions {
+            state_rate_hz: self.state_rate,
+            lease: LeaseLimits {
+                default_s: self.lease,
+                min_s: LeaseLimits::default().min_s.min(self.lease),
+                max_s: self.max_lease,
+            },
+            ..BridgeOptions::default()
+        })
+    }
+}
+
+pub fn run(a: BridgeArgs) -> Result<()> {
+    let options = a.options()?;
+    let (robot, toml) = a.config.load_with_text()?;
+    let name = a.robot.clone().unwrap_or_else(|| robot.name.clone());
+    let names = ServiceNames::new(&name).with_context(|| format!("robot name `{name}`"))?;
+    let zenoh = a.zenoh.build(Role::Bridge)?;
+    let prefix = a
+        .iceoryx_prefix
+        .clone()
+        .or_else(|| std::env::var(PREFIX_ENV).ok());
+    let ice = cdpr_rt::ipc::config(prefix.as_deref())?;
+    let listen = if a.zenoh.zenoh_config.is_none() && a.zenoh.listen.is_empty() {
+        cdpr_zenoh::DEFAULT_ENDPOINT.to_string()
+    } else {
+        a.zenoh.listen.join(",")
+    };
+    eprintln!("cdpr bridge: robot `{name}` on Zenoh (listen: {listen}); keys under cdpr/{name}/");
+    let stop = Arc::new(AtomicBool::new(false));
+    let counters = cdpr_zenoh::run_bridge(&robot, &toml, &names, &ice, zenoh, options, stop)?;
+    eprintln!(
+        "cdpr bridge: stopped; {} commands forwarded, {} rejected, {} coalesced, {} invalid payloads",
+        counters.commands_forwarded,
+        counters.commands_rejected,
+        counters.commands_coalesced,
+        counters.invalid_payloads
+    );
+    Ok(())
+}

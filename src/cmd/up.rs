@@ -1,0 +1,232 @@
+//! `cdpr up`: the whole system on the simulated robot, from one command.
+//!
+//! The core, the simulated drives and the bridge run as child processes of this one (the
+//! same `cdpr` binary), exactly as they would on a robot, so nothing here is a special
+//! in-process mode: what `up` runs is what the tests and a real deployment run. The TUI
+//! (or, with `--headless`, a line saying where to connect) runs in this process. Ctrl-C,
+//! SIGTERM or `q` stops everything; a child that dies stops the rest and says which.
+
+use crate::args::{ConfigArg, ZenohArgs};
+use crate::cmd::core::PREFIX_ENV;
+use anyhow::{bail, Context, Result};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+#[derive(clap::Args, Debug)]
+pub struct UpArgs {
+    #[command(flatten)]
+    pub config: ConfigArg,
+    /// No terminal UI: print where to connect and run until Ctrl-C / SIGTERM.
+    #[arg(long)]
+    pub headless: bool,
+    /// Zenoh endpoint the bridge listens on.
+    #[arg(short = 'l', long = "listen", value_name = "ENDPOINT", default_value = cdpr_zenoh::DEFAULT_ENDPOINT)]
+    pub listen: String,
+    /// A Zenoh JSON5 config for the bridge (replaces the loopback default; see configs/zenoh/).
+    #[arg(long = "zenoh-config", value_name = "FILE")]
+    pub zenoh_config: Option<PathBuf>,
+    /// Core loop rate.
+    #[arg(long, value_name = "HZ", default_value_t = 1000.0)]
+    pub rate: f64,
+    /// iceoryx2 prefix (isolates parallel systems on one machine).
+    #[arg(long, value_name = "PREFIX")]
+    pub iceoryx_prefix: Option<String>,
+    /// Where the children's logs go (default: a new directory under the system temp dir).
+    #[arg(long, value_name = "DIR")]
+    pub log_dir: Option<PathBuf>,
+}
+
+struct Proc {
+    name: &'static str,
+    child: Child,
+}
+
+struct System {
+    procs: Vec<Proc>,
+    log_dir: PathBuf,
+}
+
+impl System {
+    fn spawn(a: &UpArgs, prefix: &str) -> Result<Self> {
+        let exe = std::env::current_exe().context("locating the cdpr binary")?;
+        let log_dir = match &a.log_dir {
+            Some(d) => d.clone(),
+            None => std::env::temp_dir().join(format!("cdpr-up-{}", std::process::id())),
+        };
+        std::fs::create_dir_all(&log_dir).with_context(|| format!("log dir {}", log_dir.display()))?;
+        let config: Vec<String> = match &a.config.config {
+            Some(p) => vec!["--config".into(), p.display().to_string()],
+            None => vec![],
+        };
+        let rate = a.rate.to_string();
+        let mut bridge = vec!["bridge".to_string()];
+        match &a.zenoh_config {
+            Some(z) => bridge.extend(["--zenoh-config".into(), z.display().to_string()]),
+            None => bridge.extend(["--listen".into(), a.listen.clone()]),
+        }
+        let plan: [(&'static str, Vec<String>); 3] = [
+            ("core", vec!["core".into(), "--rate".into(), rate.clone()]),
+            ("sim", vec!["sim".into(), "--rate".into(), rate]),
+            ("bridge", bridge),
+        ];
+        let mut sys = System {
+            procs: Vec::new(),
+            log_dir,
+        };
+        for (name, mut args) in plan {
+            args.extend(config.iter().cloned());
+            args.extend(["--iceoryx-prefix".into(), prefix.to_string()]);
+            let log = std::fs::File::create(sys.log_dir.join(format!("{name}.log")))?;
+            let child = Command::new(&exe)
+                .args(&args)
+                .stdin(Stdio::null())
+                .stdout(log.try_clone()?)
+                .stderr(log)
+                .env(
+                    "RUST_LOG",
+                    std::env::var("RUST_LOG").unwrap_or_else(|_| "info".into()),
+                )
+                .spawn()
+                .with_context(|| format!("starting `cdpr {}`", args.join(" ")))?;
+            tracing::info!(name, pid = child.id(), "started");
+            sys.procs.push(Proc { name, child });
+        }
+        Ok(sys)
+    }
+
+    /// The first child that has exited, with its status.
+    fn exited(&mut self) -> Option<(&'static str, std::process::ExitStatus)> {
+        self.procs
+            .iter_mut()
+            .find_map(|p| p.child.try_wait().ok().flatten().map(|s| (p.name, s)))
+    }
+
+    fn log_tail(&self, name: &str) -> String {
+        let text = std::fs::read_to_string(self.log_dir.join(format!("{name}.log"))).unwrap_or_default();
+        let lines: Vec<&str> = text.lines().collect();
+        lines[lines.len().saturating_sub(8)..].join("\n")
+    }
+
+    /// SIGTERM to every child, then SIGKILL to any still running after `grace`.
+    fn stop(&mut self, grace: Duration) {
+        for p in &self.procs {
+            // SAFETY: kill(2) on a pid we spawned and have not yet reaped.
+            unsafe {
+                libc::kill(p.child.id() as libc::pid_t, libc::SIGTERM);
+            }
+        }
+        let end = Instant::now() + grace;
+        for p in &mut self.procs {
+            while Instant::now() < end && p.child.try_wait().ok().flatten().is_none() {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            if p.child.try_wait().ok().flatten().is_none() {
+                tracing::warn!(name = p.name, "did not stop in time: killing");
+                let _ = p.child.kill();
+            }
+            let _ = p.child.wait();
+        }
+    }
+}
+
+impl Drop for System {
+    fn drop(&mut self) {
+        self.stop(Duration::from_secs(3));
+    }
+}
+
+/// Waits until telemetry reaches Zenoh: the core is up, the sim feeds it and the bridge
+/// serves it, which is what "ready" means to anyone connecting. (Zenoh rather than a local
+/// iceoryx2 node, so that this process leaves SIGINT/SIGTERM to its own handler.)
+fn wait_for_telemetry(sys: &mut System, robot: &str, endpoint: &str) -> Result<()> {
+    let config = cdpr_zenoh::ZenohOptions::connect_to(endpoint).build(cdpr_zenoh::Role::Client)?;
+    let client = cdpr_zenoh::Client::connect(config, robot, None)?;
+    let state = client.state()?;
+    let end = Instant::now() + Duration::from_secs(60);
+    while Instant::now() < end {
+        if let Some((name, status)) = sys.exited() {
+            bail!(
+                "`cdpr {name}` exited ({status}) while starting; its log ({}):\n{}",
+                sys.log_dir.join(format!("{name}.log")).display(),
+                sys.log_tail(name)
+            );
+        }
+        if state
+            .recv_timeout(Duration::from_millis(100))
+            .is_some_and(|t| t.estimate_valid)
+        {
+            return Ok(());
+        }
+    }
+    bail!(
+        "no telemetry on Zenoh after 60 s; logs in {}",
+        sys.log_dir.display()
+    )
+}
+
+pub fn run(a: UpArgs) -> Result<()> {
+    anyhow::ensure!(
+        a.rate.is_finite() && a.rate > 0.0,
+        "--rate must be a positive number"
+    );
+    let robot = a.config.load()?;
+    let names = cdpr_rt::msgs::ServiceNames::new(&robot.name)?;
+    // The prefix is shared with `cdpr tui` run from another terminal unless one is given.
+    let prefix = a
+        .iceoryx_prefix
+        .clone()
+        .or_else(|| std::env::var(PREFIX_ENV).ok())
+        .unwrap_or_else(|| "iox2_".to_string());
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let s = stop.clone();
+        ctrlc::set_handler(move || s.store(true, Ordering::SeqCst))
+            .context("installing the Ctrl-C handler")?;
+    }
+    let mut sys = System::spawn(&a, &prefix)?;
+    // With a Zenoh config of its own the bridge listens where that file says; cdpr's
+    // default endpoint is the best guess for reaching it from here.
+    let local = if a.zenoh_config.is_some() {
+        cdpr_zenoh::DEFAULT_ENDPOINT.to_string()
+    } else {
+        a.listen.clone()
+    };
+    wait_for_telemetry(&mut sys, names.robot(), &local)?;
+    let endpoint = local.clone();
+    if a.headless {
+        println!(
+            "cdpr up: robot `{}` running (core {} Hz + simulated drives + Zenoh bridge on {endpoint}).",
+            robot.name, a.rate
+        );
+        println!("  watch:    cdpr tui --remote {endpoint}");
+        println!("  drive:    cdpr teleop -e {endpoint} velocity --linear 0.05,0,0 --for 2");
+        println!("  logs:     {}", sys.log_dir.display());
+        println!("  Ctrl-C stops everything.");
+        while !stop.load(Ordering::SeqCst) {
+            if let Some((name, status)) = sys.exited() {
+                std::thread::sleep(Duration::from_millis(200));
+                if stop.load(Ordering::SeqCst) {
+                    break;
+                }
+                bail!(
+                    "`cdpr {name}` exited unexpectedly ({status}); its log:\n{}",
+                    sys.log_tail(name)
+                );
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    } else {
+        let zenoh = ZenohArgs {
+            connect: vec![local],
+            ..ZenohArgs::default()
+        };
+        crate::cmd::tui::run_local(&robot, &names, &prefix, Some(&zenoh), "tui", stop.clone())?;
+    }
+    eprintln!("cdpr up: stopping");
+    sys.stop(Duration::from_secs(3));
+    eprintln!("cdpr up: stopped; logs in {}", sys.log_dir.display());
+    Ok(())
+}

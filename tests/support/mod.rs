@@ -1,0 +1,113 @@
+//! Shared by the cross-process tests: child processes that are killed (and whose logs are
+//! shown) if a test fails, and bounded waits. No timing asserts: every wait has a generous
+//! timeout and only fails when the thing waited for never happens.
+
+#![allow(dead_code)]
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+pub const TIMEOUT: Duration = Duration::from_secs(60);
+
+pub fn lifting_loops() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/lifting-loops.toml")
+}
+
+/// A `cdpr` child process; killed on drop, with its stderr printed (seen when a test fails).
+pub struct Proc {
+    pub name: String,
+    child: Option<Child>,
+    log: PathBuf,
+}
+
+impl Proc {
+    /// `cdpr <args>`, stdout and stderr to a log file in `dir`.
+    pub fn spawn(name: &str, args: &[&str], dir: &Path) -> Self {
+        let log = dir.join(format!("{name}.log"));
+        let f = std::fs::File::create(&log).unwrap();
+        let child = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(f.try_clone().unwrap())
+            .stderr(f)
+            .env("RUST_LOG", "info")
+            .spawn()
+            .expect("spawn cdpr");
+        Self {
+            name: name.to_string(),
+            child: Some(child),
+            log,
+        }
+    }
+
+    pub fn log(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.as_ref().map(|c| c.id()).unwrap_or(0)
+    }
+
+    pub fn signal(&self, sig: &str) {
+        let ok = Command::new("kill")
+            .args([&format!("-{sig}"), &self.pid().to_string()])
+            .status()
+            .unwrap();
+        assert!(ok.success());
+    }
+
+    /// Sends `sig` and waits (bounded) for the exit; returns whether it exited with success.
+    pub fn stop(&mut self, sig: &str) -> bool {
+        self.signal(sig);
+        let mut child = self.child.take().unwrap();
+        let start = Instant::now();
+        loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                return status.success();
+            }
+            assert!(
+                start.elapsed() < TIMEOUT,
+                "{} did not exit after SIG{sig}",
+                self.name
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let status = c.try_wait();
+            let _ = c.kill();
+            let _ = c.wait();
+            let mut log = String::new();
+            if let Ok(mut f) = std::fs::File::open(&self.log) {
+                let _ = f.read_to_string(&mut log);
+            }
+            eprintln!("--- {} (status before kill: {status:?}) log:\n{log}", self.name);
+        }
+    }
+}
+
+/// A fresh temp directory for one test's logs.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cdpr-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Polls `f` until it returns `Some`, failing after [`TIMEOUT`] with `what`.
+pub fn wait_for<T>(what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+    let start = Instant::now();
+    loop {
+        if let Some(v) = f() {
+            return v;
+        }
+        assert!(start.elapsed() < TIMEOUT, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}

@@ -1,0 +1,109 @@
+//! The pose panel: plate position, roll/pitch/yaw of the estimated orientation, the
+//! parasitic inclination `theta_e` and the predicted and measured tilt.
+//!
+//! The tilt matters because the plate is under-actuated: an operator who sees it growing
+//! knows the sphere rates are being disturbed (see `docs/model.md`).
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Style};
+use ratatui::text::Line;
+use ratatui::widgets::Paragraph;
+
+use cdpr_model::Matrix3;
+use cdpr_msgs::Telemetry;
+
+use super::{panel, RenderInto};
+use crate::state::AppState;
+
+/// Rows: 6 lines and borders.
+pub const HEIGHT: u16 = 8;
+
+/// The rotation matrix of a unit quaternion `[w, x, y, z]` (normalised first, so a
+/// slightly off-unit sample still gives a rotation).
+pub fn quat_to_matrix(q: [f64; 4]) -> Matrix3 {
+    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    let [w, x, y, z] = if n > 0.0 && n.is_finite() {
+        q.map(|c| c / n)
+    } else {
+        [1.0, 0.0, 0.0, 0.0]
+    };
+    Matrix3::new(
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+}
+
+/// Roll, pitch, yaw (rad) of a quaternion, with the model's `R = Rz Ry Rx`.
+pub fn rpy_of_quat(q: [f64; 4]) -> [f64; 3] {
+    let v = cdpr_model::rotation::rpy_of(&quat_to_matrix(q));
+    [v.x, v.y, v.z]
+}
+
+fn xyz(p: [f64; 3]) -> String {
+    format!("x {:7.3}  y {:7.3}  z {:7.3} m", p[0], p[1], p[2])
+}
+
+pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
+    let block = panel(" Pose ");
+    let inner = block.inner(area);
+    block.render_into(area, buf);
+    let Some(t) = &state.telemetry else {
+        Paragraph::new(Line::styled(
+            "waiting for telemetry",
+            Style::new().fg(Color::DarkGray),
+        ))
+        .render_into(inner, buf);
+        return;
+    };
+    let est = t.has(Telemetry::ESTIMATE_VALID);
+    let (p, q) = if est {
+        (t.estimated_position, t.estimated_orientation)
+    } else {
+        (t.commanded_position, t.commanded_orientation)
+    };
+    let rpy = rpy_of_quat(q).map(f64::to_degrees);
+    let tilt_meas = match t.tilt_measured() {
+        Some(v) => format!("{:.2}°", v.to_degrees()),
+        None => "-".to_string(),
+    };
+    let comp = if t.has(Telemetry::COMPENSATION_ACTIVE) {
+        "on"
+    } else {
+        "off"
+    };
+    let lines = vec![
+        Line::raw(format!("pos {}{}", xyz(p), if est { "" } else { " (cmd)" })),
+        Line::raw(format!("cmd {}", xyz(t.commanded_position))),
+        Line::raw(format!(
+            "rpy r {:6.2}°  p {:6.2}°  y {:6.2}°",
+            rpy[0], rpy[1], rpy[2]
+        )),
+        Line::styled(
+            format!("θe  {:.2}°", t.theta_e.to_degrees()),
+            Style::new().fg(if t.theta_e.to_degrees() > 5.0 {
+                Color::Yellow
+            } else {
+                Color::Reset
+            }),
+        ),
+        Line::raw(format!(
+            "tilt pred {:.2}°  meas {tilt_meas}  comp {comp}",
+            t.tilt_predicted.to_degrees()
+        )),
+        Line::raw(format!(
+            "mode {}",
+            t.mode()
+                .map(|m| m.as_str().to_string())
+                .unwrap_or_else(|e| e.to_string())
+        )),
+    ];
+    Paragraph::new(lines).render_into(inner, buf);
+}

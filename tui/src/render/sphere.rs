@@ -1,0 +1,110 @@
+//! The sphere panel: desired vs measured absolute sphere rate about x, y and z over the
+//! history window (one chart per axis, so each has its own scale), with the current error.
+//!
+//! Too small for charts, it falls back to the numbers.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Style};
+use ratatui::symbols::Marker;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Axis as ChartAxis, Chart, Dataset, GraphType, Paragraph};
+
+use super::{panel, RenderInto};
+use crate::history::HISTORY_WINDOW_S;
+use crate::state::AppState;
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// Current desired, measured (if valid) and error per axis.
+fn current(state: &AppState) -> Option<([f64; 3], Option<[f64; 3]>)> {
+    let t = state.telemetry.as_ref()?;
+    Some((t.sphere_rate_desired, t.sphere_rate_measured().copied()))
+}
+
+pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
+    let block = panel(Line::from(vec![
+        Span::raw(" Sphere rate (rad/s): "),
+        Span::styled("desired", Style::new().fg(Color::Cyan)),
+        Span::raw(" vs "),
+        Span::styled("measured", Style::new().fg(Color::Yellow)),
+        Span::raw(" "),
+    ]));
+    let inner = block.inner(area);
+    block.render_into(area, buf);
+    let Some((des, meas)) = current(state) else {
+        Paragraph::new(Line::styled(
+            "waiting for telemetry",
+            Style::new().fg(Color::DarkGray),
+        ))
+        .render_into(inner, buf);
+        return;
+    };
+    if inner.height < 9 || inner.width < 30 {
+        let mut lines = Vec::with_capacity(3);
+        for k in 0..3 {
+            lines.push(Line::raw(match meas {
+                Some(m) => format!(
+                    "ω{} des {:+.3} meas {:+.3} err {:+.3}",
+                    AXES[k],
+                    des[k],
+                    m[k],
+                    des[k] - m[k]
+                ),
+                None => format!("ω{} des {:+.3} meas -", AXES[k], des[k]),
+            }));
+        }
+        Paragraph::new(lines).render_into(inner, buf);
+        return;
+    }
+    let t_end = state.history.latest().map_or(0.0, |s| s.t);
+    let t_start = t_end - HISTORY_WINDOW_S;
+    let rows = Layout::vertical([Constraint::Ratio(1, 3); 3]).split(inner);
+    for k in 0..3 {
+        let desired: Vec<(f64, f64)> = state
+            .history
+            .iter()
+            .filter(|s| s.t >= t_start)
+            .map(|s| (s.t - t_end, s.desired[k]))
+            .collect();
+        let measured: Vec<(f64, f64)> = state
+            .history
+            .iter()
+            .filter(|s| s.t >= t_start)
+            .filter_map(|s| s.measured.map(|m| (s.t - t_end, m[k])))
+            .collect();
+        let peak = desired
+            .iter()
+            .chain(&measured)
+            .fold(0.1f64, |a, p| a.max(p.1.abs()))
+            * 1.1;
+        let err = match meas {
+            Some(m) => format!("err {:+.3}", des[k] - m[k]),
+            None => "meas -".to_string(),
+        };
+        let title = format!("ω{} des {:+.3} {err}", AXES[k], des[k]);
+        let chart = Chart::new(vec![
+            Dataset::default()
+                .name("desired")
+                .marker(Marker::Braille)
+                .graph_type(GraphType::Line)
+                .style(Style::new().fg(Color::Cyan))
+                .data(&desired),
+            Dataset::default()
+                .name("measured")
+                .marker(Marker::Braille)
+                .graph_type(GraphType::Line)
+                .style(Style::new().fg(Color::Yellow))
+                .data(&measured),
+        ])
+        .block(ratatui::widgets::Block::new().title(Line::raw(title)))
+        .x_axis(ChartAxis::default().bounds([-HISTORY_WINDOW_S, 0.0]))
+        .y_axis(
+            ChartAxis::default()
+                .bounds([-peak, peak])
+                .labels([format!("{:+.1}", -peak), format!("{:+.1}", peak)]),
+        )
+        .legend_position(None);
+        chart.render_into(rows[k], buf);
+    }
+}
