@@ -39,6 +39,16 @@ enum Command {
     Tui(cmd::tui::TuiArgs),
     /// Everything on the simulated robot: core + sim + bridge + TUI (or --headless).
     Up(cmd::up::UpArgs),
+    /// Record every iceoryx2 stream into an MCAP file (until SIGINT/SIGTERM or --duration).
+    Record(cmd::record::RecordArgs),
+    /// What a recording holds: channels, counts, rates, gaps, drops.
+    Info(cmd::info::InfoArgs),
+    /// Export a recording as one CSV per channel.
+    Export(cmd::export::ExportArgs),
+    /// Publish a recording's telemetry and events on iceoryx2 (PLAYBACK flag set).
+    Play(cmd::play::PlayArgs),
+    /// Re-run the core's tick on a recording's commands and feedback; compare setpoints.
+    Replay(cmd::replay::ReplayArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -55,6 +65,11 @@ fn main() -> std::process::ExitCode {
         Command::Teleop(a) => cmd::teleop::run(a),
         Command::Tui(a) => cmd::tui::run(a),
         Command::Up(a) => cmd::up::run(a),
+        Command::Record(a) => cmd::record::run(a),
+        Command::Info(a) => cmd::info::run(a),
+        Command::Export(a) => cmd::export::run(a),
+        Command::Play(a) => cmd::play::run(a),
+        Command::Replay(a) => cmd::replay::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -4,6 +4,7 @@
 
 mod support;
 
+use cdpr_tui::{DataSource, Update};
 use cdpr_zenoh::{Client, Role, ZenohOptions};
 use std::path::Path;
 use std::process::Command;
@@ -36,16 +37,29 @@ fn up_headless_serves_remote_clients_and_stops_on_sigint() {
     });
     assert!(up.log().contains(ep), "{}", up.log());
 
-    // A remote data source (what `cdpr tui --remote` reads) sees telemetry.
+    // The TUI's remote data source (what `cdpr tui --remote` reads) sees telemetry, and
+    // the TUI renders it.
     let config = ZenohOptions::connect_to(ep).build(Role::Client).unwrap();
     let observer = Client::connect(config, "creator", None).unwrap();
-    let state = observer.state().unwrap();
-    let t = wait_for("remote telemetry", || {
-        state.recv_timeout(Duration::from_millis(200))
-    });
-    assert!(t.estimate_valid);
     let status = observer.status().unwrap();
     assert_eq!(status.robot, "creator");
+    let link = cdpr_tui::remote::Link::new(observer, true).unwrap();
+    let mut source = link.source.unwrap();
+    let mut updates = Vec::new();
+    let t = wait_for("remote telemetry through the TUI's source", || {
+        updates.clear();
+        source.poll(&mut updates).unwrap();
+        updates.iter().find_map(|u| match u {
+            Update::Telemetry(t) => Some(*t),
+            _ => None,
+        })
+    });
+    assert!(t.has(cdpr_rt::msgs::Telemetry::ESTIMATE_VALID));
+    let mut state = cdpr_tui::AppState::new(&cdpr_model::Robot::default_robot(), cdpr_tui::Mode::Monitor);
+    state.on_telemetry(&t, 0.0);
+    let screen = cdpr_tui::render_to_buffer(&state, 160, 48);
+    let text: String = screen.content().iter().map(|c| c.symbol()).collect();
+    assert!(text.contains("Tensions") && text.contains("Health"), "{text}");
 
     // The Python operator example drives it (CI installs eclipse-zenoh; elsewhere it may be absent).
     let has_zenoh = Command::new("python3")
@@ -82,4 +96,62 @@ fn up_headless_serves_remote_clients_and_stops_on_sigint() {
         let l = std::fs::read_to_string(logs.join(format!("{child}.log"))).unwrap();
         assert!(l.contains("stopped"), "{child} did not stop cleanly:\n{l}");
     }
+}
+
+#[test]
+fn up_records_a_session_whose_replay_reproduces_every_setpoint() {
+    let dir = temp_dir("up-record");
+    let ep = "tcp/127.0.0.1:17632";
+    let ice = cdpr_rt::msgs::isolated_config("up-record").unwrap();
+    let prefix = ice.global.prefix.to_string();
+    let file = dir.join("session.mcap");
+    let logs = dir.join("children");
+    let mut up = Proc::spawn(
+        "up",
+        &[
+            "up",
+            "--headless",
+            "-l",
+            ep,
+            "--iceoryx-prefix",
+            &prefix,
+            "--record",
+            file.to_str().unwrap(),
+            "--log-dir",
+            logs.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    wait_for("`cdpr up` to be ready", || {
+        up.log().contains("Ctrl-C stops everything").then_some(())
+    });
+    let config = ZenohOptions::connect_to(ep).build(Role::Client).unwrap();
+    let op = std::sync::Arc::new(Client::connect(config, "creator", Some("rec")).unwrap());
+    let guard = op.keep_control(2.0).unwrap();
+    let state = op.state().unwrap();
+    let start = std::time::Instant::now();
+    while start.elapsed() < Duration::from_millis(1500) {
+        op.velocity([0.05, 0.0, 0.0], [0.0, 0.0, 0.3]).unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let moved = state.drain().pop().unwrap();
+    assert_eq!(moved.mode, "velocity");
+    drop(guard);
+    assert!(up.stop("INT"), "{}", up.log());
+
+    let out = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(["replay", file.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let compared = r["setpoints_compared"].as_u64().unwrap();
+    assert!(compared > 1000, "{r}");
+    assert!(r["plan"]["commands_by_telemetry"].as_u64().unwrap() > 0, "{r}");
+    assert_eq!(r["setpoints_identical"].as_u64().unwrap(), compared, "{r}");
 }

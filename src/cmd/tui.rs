@@ -4,10 +4,10 @@
 
 use crate::args::{ConfigArg, ZenohArgs};
 use crate::cmd::core::PREFIX_ENV;
-use crate::cmd::tui_link::{ControlFeed, Link};
 use anyhow::{Context, Result};
 use cdpr_model::Robot;
 use cdpr_rt::msgs::ServiceNames;
+use cdpr_tui::remote::{ControlFeed, Link};
 use cdpr_tui::{AppState, DataSource, IceoryxSource, Mode, NullSink, RunOptions, SourceError, Update};
 use cdpr_zenoh::{Client, Role};
 use std::sync::atomic::AtomicBool;

@@ -34,6 +34,10 @@ pub struct UpArgs {
     /// iceoryx2 prefix (isolates parallel systems on one machine).
     #[arg(long, value_name = "PREFIX")]
     pub iceoryx_prefix: Option<String>,
+    /// Record the whole session (every stream, MCAP) into FILE; see `cdpr info`, `play`,
+    /// `replay`.
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
     /// Where the children's logs go (default: a new directory under the system temp dir).
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
@@ -67,11 +71,20 @@ impl System {
             Some(z) => bridge.extend(["--zenoh-config".into(), z.display().to_string()]),
             None => bridge.extend(["--listen".into(), a.listen.clone()]),
         }
-        let plan: [(&'static str, Vec<String>); 3] = [
+        let mut plan: Vec<(&'static str, Vec<String>)> = Vec::new();
+        // The recorder first, so that it sees the core's first tick (`cdpr replay` needs
+        // the whole session to reproduce it bit for bit).
+        if let Some(f) = &a.record {
+            plan.push((
+                "record",
+                vec!["record".into(), "--out".into(), f.display().to_string()],
+            ));
+        }
+        plan.extend([
             ("core", vec!["core".into(), "--rate".into(), rate.clone()]),
             ("sim", vec!["sim".into(), "--rate".into(), rate]),
             ("bridge", bridge),
-        ];
+        ]);
         let mut sys = System {
             procs: Vec::new(),
             log_dir,
@@ -93,8 +106,29 @@ impl System {
                 .with_context(|| format!("starting `cdpr {}`", args.join(" ")))?;
             tracing::info!(name, pid = child.id(), "started");
             sys.procs.push(Proc { name, child });
+            if name == "record" {
+                sys.wait_for_log("record", "recording")?;
+            }
         }
         Ok(sys)
+    }
+
+    /// Waits until `name`'s log contains `text` (bounded), failing if it exits first.
+    fn wait_for_log(&mut self, name: &str, text: &str) -> Result<()> {
+        let end = Instant::now() + Duration::from_secs(30);
+        while Instant::now() < end {
+            if self.log_tail(name).contains(text) {
+                return Ok(());
+            }
+            if let Some((n, status)) = self.exited() {
+                bail!(
+                    "`cdpr {n}` exited ({status}) while starting:\n{}",
+                    self.log_tail(n)
+                );
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        bail!("`cdpr {name}` did not start in 30 s:\n{}", self.log_tail(name))
     }
 
     /// The first child that has exited, with its status.
@@ -110,25 +144,37 @@ impl System {
         lines[lines.len().saturating_sub(8)..].join("\n")
     }
 
-    /// SIGTERM to every child, then SIGKILL to any still running after `grace`.
+    /// SIGTERM to every child, then SIGKILL to any still running after `grace`. The
+    /// recorder goes last, so that it records the others' final samples.
     fn stop(&mut self, grace: Duration) {
-        for p in &self.procs {
-            // SAFETY: kill(2) on a pid we spawned and have not yet reaped.
+        let (mut rec, mut rest): (Vec<Proc>, Vec<Proc>) =
+            self.procs.drain(..).partition(|p| p.name == "record");
+        terminate(&mut rest, grace);
+        terminate(&mut rec, grace);
+    }
+}
+
+/// Stops `procs` (and reaps them: each pid is signalled only while it is still our child).
+fn terminate(procs: &mut [Proc], grace: Duration) {
+    for p in procs.iter_mut() {
+        if p.child.try_wait().ok().flatten().is_none() {
+            // SAFETY: kill(2) on a child we spawned and have not reaped (try_wait just
+            // said it is still running), so the pid cannot have been reused.
             unsafe {
                 libc::kill(p.child.id() as libc::pid_t, libc::SIGTERM);
             }
         }
-        let end = Instant::now() + grace;
-        for p in &mut self.procs {
-            while Instant::now() < end && p.child.try_wait().ok().flatten().is_none() {
-                std::thread::sleep(Duration::from_millis(20));
-            }
-            if p.child.try_wait().ok().flatten().is_none() {
-                tracing::warn!(name = p.name, "did not stop in time: killing");
-                let _ = p.child.kill();
-            }
-            let _ = p.child.wait();
+    }
+    let end = Instant::now() + grace;
+    for p in procs.iter_mut() {
+        while Instant::now() < end && p.child.try_wait().ok().flatten().is_none() {
+            std::thread::sleep(Duration::from_millis(20));
         }
+        if p.child.try_wait().ok().flatten().is_none() {
+            tracing::warn!(name = p.name, "did not stop in time: killing");
+            let _ = p.child.kill();
+        }
+        let _ = p.child.wait();
     }
 }
 
@@ -203,6 +249,9 @@ pub fn run(a: UpArgs) -> Result<()> {
         );
         println!("  watch:    cdpr tui --remote {endpoint}");
         println!("  drive:    cdpr teleop -e {endpoint} velocity --linear 0.05,0,0 --for 2");
+        if let Some(f) = &a.record {
+            println!("  recording: {} (cdpr info / play / replay)", f.display());
+        }
         println!("  logs:     {}", sys.log_dir.display());
         println!("  Ctrl-C stops everything.");
         while !stop.load(Ordering::SeqCst) {

@@ -12,11 +12,13 @@
 //! - [`action`]: keys → [`Action`] → [`update`] → [`Outgoing`]; [`console_tick`] (the dead
 //!   man and the 20 Hz velocity stream);
 //! - [`render`]: one module per panel, [`render()`](render::render) and [`render_to_buffer`];
+//! - [`remote`]: the Zenoh source and sink (through the bridge's arbitration);
 //! - [`app`]: the loop ([`run`]) and its terminal-free iteration ([`app::step`]).
 
 pub mod action;
 pub mod app;
 pub mod history;
+pub mod remote;
 pub mod render;
 pub mod robot_view;
 pub mod source;

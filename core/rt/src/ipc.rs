@@ -41,8 +41,11 @@ pub struct PortSettings {
     pub max_nodes: usize,
     /// Subscriber buffer of the command service: commands arriving within one tick.
     pub command_buffer: usize,
-    /// Subscriber buffer of the high-rate streams (setpoint, feedback, telemetry): only the
-    /// newest matters, a few absorb a late reader.
+    /// Subscriber buffer of the high-rate streams (setpoint, feedback, telemetry). The loop
+    /// and the drives read only the newest (they drain the buffer), but the recorder must
+    /// see every sample: 128 samples is 128 ms of a stalled recorder at 1 kHz without a
+    /// loss (4 lost samples under load in `cdpr up --record`). The cost is shared memory
+    /// only: 128 × 616 B per telemetry subscriber.
     pub stream_buffer: usize,
     /// Subscriber buffer and history of the event service (a late subscriber sees recent
     /// events).
@@ -55,7 +58,7 @@ pub const PORT_SETTINGS: PortSettings = PortSettings {
     max_subscribers: 16,
     max_nodes: 24,
     command_buffer: 32,
-    stream_buffer: 4,
+    stream_buffer: 128,
     event_buffer: 64,
 };
 

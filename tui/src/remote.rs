@@ -1,12 +1,14 @@
-//! The TUI's Zenoh side: a [`DataSource`] over the bridge's `state`/`events` keys and
+//! The UI's Zenoh side (`cdpr tui --remote`, and the console of `cdpr up`): a [`DataSource`] over the bridge's `state`/`events` keys and
 //! liveliness, and a [`CommandSink`] that puts the console's commands and holds control.
 //!
 //! Nothing here blocks the UI thread: puts are non-blocking, and everything that waits on
 //! a reply (acquire, release, the status poll that says who holds control) runs on a
 //! helper thread and reports back through a channel the source drains.
 
-use cdpr_rt::msgs::{Event, Telemetry};
-use cdpr_tui::{CommandSink, ControlInfo, DataSource, Outgoing, SourceError, Update};
+use crate::action::Outgoing;
+use crate::source::{CommandSink, DataSource, SourceError, Update};
+use crate::state::ControlInfo;
+use cdpr_msgs::{Event, Telemetry};
 use cdpr_zenoh::client::Stream;
 use cdpr_zenoh::{Client, ControlGuard};
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -1,0 +1,45 @@
+//! # cdpr-record
+//!
+//! Recording and playback of cdpr sessions in [MCAP](https://mcap.dev):
+//!
+//! - [`record`]: every iceoryx2 stream of one robot (commands, setpoints, feedback,
+//!   telemetry, events) as cdpr-json on `/cdpr/<robot>/<stream>` (message encoding `json`,
+//!   schema encoding `jsonschema`, the schemas of `cdpr_json::schemas()`), plus Foxglove
+//!   frames and a cable scene at 50 Hz, the robot config as an attachment and session
+//!   metadata. Chunked, zstd, chunks closed every second.
+//! - [`info`]: what a file holds, from its summary (fast) or by a linear scan (a file whose
+//!   recorder was killed has no summary).
+//! - [`export`]: one CSV per channel, JSON flattened.
+//! - [`play`]: telemetry and events back onto iceoryx2 with the `PLAYBACK` flag.
+//! - [`replay`]: the recorded commands and feedback through [`cdpr_rt::CoreTick::step`]
+//!   again, tick by tick on the recorded clock, compared with the recorded setpoints.
+
+pub mod export;
+pub mod foxglove;
+pub mod info;
+pub mod play;
+pub mod ports;
+pub mod record;
+pub mod replay;
+pub mod topics;
+pub mod writer;
+
+pub use info::{info, FileInfo, ReadMethod};
+pub use ports::{PortError, Sample};
+pub use record::{record, RecordOptions, RecordSummary};
+pub use writer::{RecorderStats, SessionInfo, SessionWriter, StreamStats, WriterOptions};
+
+/// Any failure of this crate.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error("{0}: {1}")]
+    Io(String, #[source] std::io::Error),
+    #[error("mcap: {0}")]
+    Mcap(#[from] mcap::McapError),
+    #[error(transparent)]
+    Ipc(#[from] cdpr_rt::ipc::IpcError),
+    #[error(transparent)]
+    Port(#[from] PortError),
+    #[error("{0}")]
+    Other(String),
+}

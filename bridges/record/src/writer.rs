@@ -1,0 +1,349 @@
+//! [`SessionWriter`]: samples into an MCAP file (chunked, zstd), with per-channel statistics.
+
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+use cdpr_model::Robot;
+use cdpr_msgs::{DriveFeedback, Stream};
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Attachment, WriteOptions, Writer};
+use serde::{Deserialize, Serialize};
+
+use crate::foxglove;
+use crate::ports::Sample;
+use crate::topics::{self, MESSAGE_ENCODING, SCHEMA_ENCODING};
+
+/// Name of the metadata record written at start.
+pub const METADATA_SESSION: &str = "cdpr";
+/// Name of the metadata record written at a clean stop (its key `stats` holds
+/// [`RecorderStats`] as JSON).
+pub const METADATA_STATS: &str = "cdpr-recorder-stats";
+/// Name of the config attachment.
+pub const CONFIG_ATTACHMENT: &str = "robot.toml";
+
+/// What the session is (metadata `cdpr`).
+#[derive(Debug, Clone)]
+pub struct SessionInfo {
+    pub software_version: String,
+    pub robot: String,
+    /// The config file, or `(embedded default)`.
+    pub config_path: String,
+    /// The config's TOML text (attached as `robot.toml`).
+    pub config_toml: String,
+    /// Wall clock at start, ns since the Unix epoch.
+    pub start_time_ns: u64,
+}
+
+/// How the file is written.
+#[derive(Debug, Clone, Copy)]
+pub struct WriterOptions {
+    /// Chunk size (bytes) at which a chunk is closed regardless of time.
+    pub chunk_size: u64,
+    /// zstd level.
+    pub zstd_level: u32,
+    /// Foxglove frames and scene at most this often (Hz); 0: none.
+    pub foxglove_hz: f64,
+}
+
+impl Default for WriterOptions {
+    fn default() -> Self {
+        Self {
+            chunk_size: 4 << 20,
+            zstd_level: 3,
+            foxglove_hz: 50.0,
+        }
+    }
+}
+
+/// Statistics of one recorded stream, kept live by the writer.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct StreamStats {
+    pub count: u64,
+    pub first_log_ns: Option<u64>,
+    pub last_log_ns: Option<u64>,
+    /// Largest gap between consecutive log times, ns, and the log time where it ended.
+    pub max_gap_ns: u64,
+    pub max_gap_at_ns: u64,
+    /// Samples missing by sequence number (`n - last - 1` for a forward jump); for
+    /// commands, per source id.
+    pub sequence_drops: u64,
+    /// Times the sequence went backwards or repeated (a restarted publisher).
+    pub sequence_restarts: u64,
+    /// Bytes of JSON written.
+    pub bytes: u64,
+}
+
+/// Per-stream sequence tracking.
+#[derive(Debug, Clone, Default)]
+pub struct SequenceTracker {
+    last: BTreeMap<Vec<u8>, u32>,
+}
+
+impl SequenceTracker {
+    /// Accounts for `seq` from `source`: returns (dropped, restarted).
+    pub fn push(&mut self, source: &[u8], seq: u32) -> (u64, bool) {
+        match self.last.insert(source.to_vec(), seq) {
+            None => (0, false),
+            Some(last) => {
+                let d = seq.wrapping_sub(last);
+                if d == 0 || d > u32::MAX / 2 {
+                    (0, true)
+                } else {
+                    (u64::from(d - 1), false)
+                }
+            }
+        }
+    }
+}
+
+impl StreamStats {
+    /// Accounts for one sample logged at `log_ns`.
+    pub fn push(&mut self, log_ns: u64, bytes: usize, drops: u64, restart: bool) {
+        if let Some(last) = self.last_log_ns {
+            let gap = log_ns.saturating_sub(last);
+            if gap > self.max_gap_ns {
+                self.max_gap_ns = gap;
+                self.max_gap_at_ns = log_ns;
+            }
+        }
+        self.first_log_ns.get_or_insert(log_ns);
+        self.last_log_ns = Some(log_ns);
+        self.count += 1;
+        self.bytes += bytes as u64;
+        self.sequence_drops += drops;
+        self.sequence_restarts += u64::from(restart);
+    }
+}
+
+/// What the recorder measured (metadata `cdpr-recorder-stats`, and `cdpr record`'s summary).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RecorderStats {
+    /// Per stream name (`telemetry`, ...).
+    pub streams: BTreeMap<String, StreamStats>,
+    /// Foxglove messages written.
+    pub foxglove_messages: u64,
+    /// Chunks closed by time (every `chunk_period`).
+    pub timed_flushes: u64,
+    /// Largest number of samples waiting between the receiving thread and the writer.
+    pub max_backlog: u64,
+    /// Receive-loop iterations, and the largest interval between two drains (ns).
+    pub drain_loops: u64,
+    pub max_drain_interval_ns: u64,
+}
+
+impl RecorderStats {
+    /// Sequence drops over every stream but commands (whose sequences are per source).
+    pub fn drops(&self, stream: Stream) -> u64 {
+        self.streams.get(stream.suffix()).map_or(0, |s| s.sequence_drops)
+    }
+}
+
+/// An MCAP writer for one session.
+pub struct SessionWriter<W: Write + Seek> {
+    mcap: Writer<W>,
+    channels: [u16; 5],
+    tf_channel: u16,
+    scene_channel: u16,
+    robot: Robot,
+    options: WriterOptions,
+    trackers: [SequenceTracker; 5],
+    stats: RecorderStats,
+    last_foxglove_ns: Option<u64>,
+    last_feedback: Option<DriveFeedback>,
+    seq: u32,
+}
+
+fn index(s: Stream) -> usize {
+    Stream::ALL
+        .iter()
+        .position(|x| *x == s)
+        .expect("a stream is in Stream::ALL")
+}
+
+impl<W: Write + Seek> SessionWriter<W> {
+    /// Starts the file: schemas and channels, the `cdpr` metadata, the config attachment.
+    pub fn new(w: W, session: &SessionInfo, robot: &Robot, options: WriterOptions) -> mcap::McapResult<Self> {
+        let mut mcap = WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_level(options.zstd_level)
+            .chunk_size(Some(options.chunk_size))
+            .profile("")
+            .library(format!("cdpr-record {}", env!("CARGO_PKG_VERSION")))
+            .create(w)?;
+        let mut channels = [0u16; 5];
+        let mut meta = BTreeMap::new();
+        meta.insert("robot".to_string(), session.robot.clone());
+        for s in Stream::ALL {
+            let schema = mcap.add_schema(
+                topics::schema_name(s),
+                SCHEMA_ENCODING,
+                topics::schema_text(s).as_bytes(),
+            )?;
+            meta.insert("type_name".to_string(), s.type_name().to_string());
+            channels[index(s)] =
+                mcap.add_channel(schema, &topics::topic(&session.robot, s), MESSAGE_ENCODING, &meta)?;
+        }
+        meta.remove("type_name");
+        let tf = mcap.add_schema(
+            foxglove::FRAME_TRANSFORM,
+            SCHEMA_ENCODING,
+            foxglove::frame_transform_schema().as_bytes(),
+        )?;
+        let tf_channel = mcap.add_channel(
+            tf,
+            &format!("/cdpr/{}/tf", session.robot),
+            MESSAGE_ENCODING,
+            &meta,
+        )?;
+        let scene = mcap.add_schema(
+            foxglove::SCENE_UPDATE,
+            SCHEMA_ENCODING,
+            foxglove::scene_update_schema().as_bytes(),
+        )?;
+        let scene_channel = mcap.add_channel(
+            scene,
+            &format!("/cdpr/{}/scene", session.robot),
+            MESSAGE_ENCODING,
+            &meta,
+        )?;
+        let mut md = BTreeMap::new();
+        md.insert("software_version".to_string(), session.software_version.clone());
+        md.insert("robot".to_string(), session.robot.clone());
+        md.insert("config_path".to_string(), session.config_path.clone());
+        md.insert("start_time_ns".to_string(), session.start_time_ns.to_string());
+        md.insert(
+            "start_time_unix_s".to_string(),
+            format!("{:.3}", session.start_time_ns as f64 * 1e-9),
+        );
+        mcap.write_metadata(&Metadata {
+            name: METADATA_SESSION.to_string(),
+            metadata: md,
+        })?;
+        mcap.attach(&Attachment {
+            log_time: session.start_time_ns,
+            create_time: session.start_time_ns,
+            name: CONFIG_ATTACHMENT.to_string(),
+            media_type: "application/toml".to_string(),
+            data: std::borrow::Cow::Borrowed(session.config_toml.as_bytes()),
+        })?;
+        // Header, channels, metadata and attachment reach the disk now: a recorder killed
+        // before its first chunk still leaves a readable file.
+        mcap.flush()?;
+        Ok(Self {
+            mcap,
+            channels,
+            tf_channel,
+            scene_channel,
+            robot: robot.clone(),
+            options,
+            trackers: Default::default(),
+            stats: RecorderStats::default(),
+            last_foxglove_ns: None,
+            last_feedback: None,
+            seq: 0,
+        })
+    }
+
+    /// Writes one sample received at wall-clock `log_ns`.
+    pub fn write(&mut self, log_ns: u64, sample: &Sample) -> mcap::McapResult<()> {
+        let stream = sample.stream();
+        let i = index(stream);
+        let data = topics::encode(sample);
+        let source: &[u8] = match sample {
+            Sample::Command(c) => &c.source_id,
+            _ => &[],
+        };
+        let (drops, restart) = self.trackers[i].push(source, sample.sequence());
+        self.stats
+            .streams
+            .entry(stream.suffix().to_string())
+            .or_default()
+            .push(log_ns, data.len(), drops, restart);
+        self.mcap.write_to_known_channel(
+            &MessageHeader {
+                channel_id: self.channels[i],
+                // The payload's own sequence (per source for commands): `cdpr info` counts
+                // drops from it without parsing the JSON.
+                sequence: sample.sequence(),
+                log_time: log_ns,
+                publish_time: sample.timestamp_ns(),
+            },
+            &data,
+        )?;
+        match sample {
+            Sample::Feedback(f) => self.last_feedback = Some(*f),
+            Sample::Telemetry(t) if self.options.foxglove_hz > 0.0 => {
+                let period = (1e9 / self.options.foxglove_hz) as u64;
+                if self.last_foxglove_ns.is_none_or(|l| log_ns >= l + period) {
+                    self.last_foxglove_ns = Some(log_ns);
+                    self.write_foxglove(log_ns, t)?;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn write_foxglove(&mut self, log_ns: u64, t: &cdpr_msgs::Telemetry) -> mcap::McapResult<()> {
+        let tfs = foxglove::frame_transforms(&self.robot, t, self.last_feedback.as_ref(), log_ns);
+        for tf in tfs {
+            self.write_json(self.tf_channel, log_ns, t.timestamp_ns, &tf)?;
+        }
+        let scene = foxglove::scene_update(&self.robot, t, log_ns);
+        self.write_json(self.scene_channel, log_ns, t.timestamp_ns, &scene)
+    }
+
+    fn write_json(
+        &mut self,
+        channel: u16,
+        log_ns: u64,
+        publish_ns: u64,
+        v: &serde_json::Value,
+    ) -> mcap::McapResult<()> {
+        let data = serde_json::to_vec(v).expect("a JSON value serializes");
+        self.seq = self.seq.wrapping_add(1);
+        self.stats.foxglove_messages += 1;
+        self.mcap.write_to_known_channel(
+            &MessageHeader {
+                channel_id: channel,
+                sequence: self.seq,
+                log_time: log_ns,
+                publish_time: publish_ns,
+            },
+            &data,
+        )
+    }
+
+    /// Closes the current chunk and flushes it to the file (a killed recorder loses at
+    /// most what came after).
+    pub fn flush(&mut self) -> mcap::McapResult<()> {
+        self.stats.timed_flushes += 1;
+        self.mcap.flush()
+    }
+
+    /// The statistics so far.
+    pub fn stats(&self) -> &RecorderStats {
+        &self.stats
+    }
+
+    /// Mutable statistics (the loop adds its own counters).
+    pub fn stats_mut(&mut self) -> &mut RecorderStats {
+        &mut self.stats
+    }
+
+    /// Writes the statistics metadata and the summary; returns the statistics and the
+    /// underlying writer.
+    pub fn finish(mut self) -> mcap::McapResult<(RecorderStats, W)> {
+        let mut md = BTreeMap::new();
+        md.insert(
+            "stats".to_string(),
+            serde_json::to_string(&self.stats).expect("stats serialize"),
+        );
+        self.mcap.write_metadata(&Metadata {
+            name: METADATA_STATS.to_string(),
+            metadata: md,
+        })?;
+        self.mcap.finish()?;
+        Ok((self.stats, self.mcap.into_inner()))
+    }
+}

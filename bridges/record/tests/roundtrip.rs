@@ -1,0 +1,128 @@
+//! SessionWriter → file → info (summary and scan), a cut-short file, export, decode.
+
+use cdpr_model::Robot;
+use cdpr_msgs::{CommandMode, DriveSetpoint, Reason, SafetyState, Stream, Telemetry};
+use cdpr_record::export::{cell, flatten};
+use cdpr_record::topics::{decode, encode};
+use cdpr_record::writer::SequenceTracker;
+use cdpr_record::{info, ReadMethod, Sample, SessionInfo, SessionWriter, WriterOptions};
+use proptest::prelude::*;
+
+fn session() -> SessionInfo {
+    SessionInfo {
+        software_version: "test".into(),
+        robot: "creator".into(),
+        config_path: "(embedded default)".into(),
+        config_toml: cdpr_model::config::DEFAULT_CONFIG_TOML.into(),
+        start_time_ns: 1_000,
+    }
+}
+
+fn write_file(path: &std::path::Path, n: u32, skip: u32) {
+    let f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let robot = Robot::default_robot();
+    let mut w = SessionWriter::new(f, &session(), &robot, WriterOptions::default()).unwrap();
+    for i in 0..n {
+        if i == skip {
+            continue;
+        }
+        let t = Telemetry {
+            timestamp_ns: u64::from(i) * 1_000_000,
+            sequence: i,
+            ..Telemetry::default()
+        };
+        let s = DriveSetpoint {
+            timestamp_ns: u64::from(i) * 1_000_000,
+            sequence: i,
+            ..DriveSetpoint::default()
+        };
+        let log = 10_000 + u64::from(i) * 1_000_000;
+        w.write(log, &Sample::Setpoint(s)).unwrap();
+        w.write(log, &Sample::Telemetry(t)).unwrap();
+        if i % 100 == 99 {
+            w.flush().unwrap();
+        }
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn summary_and_scan_agree_and_a_cut_file_is_scanned() {
+    let dir = std::env::temp_dir().join(format!("cdpr-record-rt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("a.mcap");
+    write_file(&path, 1000, 500);
+    let a = info(&path, false).unwrap();
+    let b = info(&path, true).unwrap();
+    assert_eq!(a.method, ReadMethod::Summary);
+    assert_eq!(b.method, ReadMethod::LinearScan);
+    let ta = a.channel(Stream::Telemetry).unwrap();
+    let tb = b.channel(Stream::Telemetry).unwrap();
+    assert_eq!(ta.count, 999);
+    assert_eq!(tb.count, 999);
+    assert_eq!(ta.sequence_drops, Some(1));
+    assert_eq!(tb.sequence_drops, Some(1));
+    assert_eq!(ta.max_gap_s, tb.max_gap_s);
+    assert!(a.attachments.contains(&"robot.toml".to_string()));
+    // Cut the file in the middle: no summary, the scan reads the whole chunks before.
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let c = info(&cut, false).unwrap();
+    assert_eq!(c.method, ReadMethod::LinearScan);
+    assert!(!c.complete);
+    let n = c.channel(Stream::Telemetry).unwrap().count;
+    assert!(n > 100 && n < 999, "{n}");
+    assert!(c.note.is_some());
+    let csv = dir.join("csv");
+    let files = cdpr_record::export::export_csv(&bytes, &csv).unwrap();
+    assert!(files
+        .iter()
+        .any(|f| f.topic.ends_with("/telemetry") && f.rows == 999));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn flatten_names_arrays_and_nested_fields() {
+    let v: serde_json::Value = serde_json::json!({"a": [1, 2], "b": {"c": "x,y"}, "d": null, "e": true});
+    let mut out = Vec::new();
+    flatten("", &v, &mut out);
+    let keys: Vec<_> = out.iter().map(|(k, _)| k.as_str()).collect();
+    assert_eq!(keys, ["a_0", "a_1", "b.c", "e"]);
+    assert_eq!(cell("x,y"), "\"x,y\"");
+}
+
+proptest! {
+    #[test]
+    fn telemetry_round_trips_through_the_recorded_json(seq in any::<u32>(), ts in any::<u64>(), x in -10.0f64..10.0) {
+        let mut t = Telemetry {
+            sequence: seq,
+            timestamp_ns: ts,
+            theta_e: x,
+            mode: CommandMode::Hold.code(),
+            safety_state: SafetyState::Stopped.code(),
+            reason: Reason::None.code(),
+            ..Telemetry::default()
+        };
+        t.tensions[3] = x * 7.0;
+        let s = Sample::Telemetry(t);
+        prop_assert_eq!(decode(Stream::Telemetry, &encode(&s)).unwrap(), s);
+    }
+
+    #[test]
+    fn the_tracker_counts_forward_gaps(start in any::<u32>(), gaps in proptest::collection::vec(1u32..5, 1..50)) {
+        let mut tr = SequenceTracker::default();
+        let mut s = start;
+        prop_assert_eq!(tr.push(b"", s), (0, false));
+        let (mut expected, mut counted) = (0u64, 0u64);
+        for g in gaps {
+            s = s.wrapping_add(g);
+            expected += u64::from(g - 1);
+            let (d, restart) = tr.push(b"", s);
+            prop_assert!(!restart);
+            counted += d;
+        }
+        prop_assert_eq!(counted, expected);
+        prop_assert_eq!(tr.push(b"", s), (0, true));
+    }
+}

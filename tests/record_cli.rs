@@ -1,0 +1,276 @@
+//! `cdpr record`, `info`, `export`, `play` and `replay` against real `cdpr core` and
+//! `cdpr sim` processes on isolated iceoryx2 prefixes. Bounded waits, no timing asserts.
+
+mod support;
+
+use cdpr_rt::ipc::{node, ClientPorts};
+use cdpr_rt::msgs::{isolated_config, OperatorCommand, ServiceNames, Telemetry};
+use serde_json::Value;
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+use support::{lifting_loops, temp_dir, wait_for, Proc};
+
+const ROBOT: &str = "lifting-loops";
+
+fn cdpr(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run cdpr")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = cdpr(args);
+    assert!(
+        o.status.success(),
+        "cdpr {args:?} failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+fn info_json(file: &Path) -> Value {
+    serde_json::from_str(&ok(&["info", file.to_str().unwrap(), "--json"])).unwrap()
+}
+
+fn channel<'a>(info: &'a Value, stream: &str) -> &'a Value {
+    let topic = format!("/cdpr/{ROBOT}/{stream}");
+    info["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["topic"] == topic.as_str())
+        .unwrap_or_else(|| panic!("no channel {topic} in {info:#}"))
+}
+
+/// Starts the recorder (and waits for its subscribers), then core and sim; drives the plate
+/// with velocity commands for `drive`; returns the processes (recorder first).
+fn session(
+    tag: &str,
+    file: &Path,
+    dir: &Path,
+    drive: Duration,
+) -> (Vec<Proc>, cdpr_rt::msgs::IsolatedConfig) {
+    let ice = isolated_config(tag).unwrap();
+    let prefix = ice.global.prefix.to_string();
+    let cfg = lifting_loops();
+    let cfg = cfg.to_str().unwrap();
+    let common = ["--config", cfg, "--iceoryx-prefix", &prefix];
+    let home = ["--home", "2,1.75,1.6"];
+    let rec = Proc::spawn(
+        "record",
+        &[&["record", "--rt", "--out", file.to_str().unwrap()][..], &common].concat(),
+        dir,
+    );
+    wait_for("the recorder to subscribe", || {
+        rec.log().contains("recording").then_some(())
+    });
+    let sim = Proc::spawn("sim", &[&["sim"][..], &common, &home].concat(), dir);
+    let core = Proc::spawn("core", &[&["core"][..], &common, &home].concat(), dir);
+
+    let n = node("test", &ice).unwrap();
+    let names = ServiceNames::new(ROBOT).unwrap();
+    let client = ClientPorts::open(&n, &names).unwrap();
+    let mut t = None;
+    wait_for("a pose estimate", || {
+        client.receive_telemetry(&mut t).unwrap();
+        t.filter(|t| t.has(Telemetry::ESTIMATE_VALID)).map(|_| ())
+    });
+    let start = Instant::now();
+    let mut seq = 0;
+    while start.elapsed() < drive {
+        seq += 1;
+        let c = OperatorCommand::new("test", seq, 0).unwrap().velocity(
+            [0.05, 0.0, 0.0],
+            [0.0; 3],
+            [0.0, 0.0, 0.5],
+        );
+        client.send_command(&c).unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    (vec![rec, sim, core], ice)
+}
+
+fn python_has_mcap() -> bool {
+    Command::new("python3")
+        .args(["-c", "import mcap"])
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+#[test]
+fn a_recorded_session_has_every_stream_exports_plays_back_and_replays_bit_for_bit() {
+    let dir = temp_dir("rec-main");
+    let file = dir.join("session.mcap");
+    let (mut procs, _ice) = session("rec-main", &file, &dir, Duration::from_millis(2500));
+    assert!(procs[0].stop("INT"), "recorder exits cleanly on SIGINT");
+    let rec_log = procs[0].log();
+    for p in procs.iter_mut().skip(1) {
+        p.stop("INT");
+    }
+    eprintln!("recorder:\n{rec_log}");
+
+    // info: the summary path, every stream, no telemetry drops.
+    let info = info_json(&file);
+    assert_eq!(info["method"], "summary");
+    assert_eq!(info["complete"], true);
+    for s in ["command", "setpoint", "feedback", "telemetry", "event"] {
+        let c = channel(&info, s);
+        assert!(c["count"].as_u64().unwrap() > 0, "{s}: {c}");
+        assert_eq!(c["message_encoding"], "json");
+    }
+    let tel = channel(&info, "telemetry");
+    let drops = tel["sequence_drops"].as_u64().unwrap();
+    eprintln!(
+        "telemetry: {} messages, {} sequence drops, max gap {} s",
+        tel["count"], drops, tel["max_gap_s"]
+    );
+    assert_eq!(drops, 0, "telemetry drops: {tel}");
+    assert!(info["attachments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|a| a == "robot.toml"));
+    assert_eq!(info["metadata"]["cdpr"]["robot"], ROBOT);
+    assert!(channel(&info, "scene")["count"].as_u64().unwrap() > 0);
+    // The forced scan agrees on the counts.
+    let scan: Value =
+        serde_json::from_str(&ok(&["info", file.to_str().unwrap(), "--json", "--scan"])).unwrap();
+    assert_eq!(scan["message_count"], info["message_count"]);
+    assert_eq!(channel(&scan, "telemetry")["sequence_drops"], 0);
+    // The human form names the channels.
+    let text = ok(&["info", file.to_str().unwrap()]);
+    assert!(text.contains("read by:   summary"), "{text}");
+    assert!(text.contains(&format!("/cdpr/{ROBOT}/telemetry")), "{text}");
+
+    // export: one CSV per channel, with headers.
+    let csv = dir.join("csv");
+    ok(&["export", file.to_str().unwrap(), "--csv", csv.to_str().unwrap()]);
+    for (s, col) in [
+        ("command", "plate_linear_velocity_0"),
+        ("setpoint", "motor_positions_7"),
+        ("feedback", "motor_positions_0"),
+        ("telemetry", "tensions_7"),
+        ("event", "kind"),
+    ] {
+        let text = std::fs::read_to_string(csv.join(format!("{s}.csv"))).unwrap();
+        let header = text.lines().next().unwrap();
+        assert!(
+            header.starts_with("log_time_ns,publish_time_ns,"),
+            "{s}: {header}"
+        );
+        assert!(header.split(',').any(|c| c == col), "{s}: no {col} in {header}");
+        assert!(text.lines().count() > 1, "{s}: no rows");
+    }
+
+    // replay: the recorded setpoints again, bit for bit.
+    let out = dir.join("replay");
+    let r: Value = serde_json::from_str(&ok(&[
+        "replay",
+        file.to_str().unwrap(),
+        "--home",
+        "2,1.75,1.6",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    eprintln!("replay: {r:#}");
+    let compared = r["setpoints_compared"].as_u64().unwrap();
+    assert!(compared > 1000, "{r}");
+    assert_eq!(r["plan"]["first_telemetry_sequence"], 0);
+    assert!(r["plan"]["commands_by_telemetry"].as_u64().unwrap() > 0);
+    assert_eq!(r["setpoints_identical"].as_u64().unwrap(), compared, "{r}");
+    assert_eq!(r["max_abs_motor_position_diff"], 0.0);
+    assert!(out.join("replay.csv").is_file() && out.join("summary.json").is_file());
+    // With another config the replay still runs and reports what changed.
+    let other = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/creator.toml");
+    let r2: Value = serde_json::from_str(&ok(&[
+        "replay",
+        file.to_str().unwrap(),
+        "--config",
+        other.to_str().unwrap(),
+        "--home",
+        "2,1.75,1.6",
+        "--json",
+    ]))
+    .unwrap();
+    assert_eq!(r2["ticks_run"], r["ticks_run"]);
+    assert!(r2["max_abs_tension_diff"].as_f64().unwrap() > 0.0, "{r2}");
+
+    // python: every message decodes and has its schema's required properties.
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mcap_read.py");
+    if python_has_mcap() {
+        let o = Command::new("python3").arg(&script).arg(&file).output().unwrap();
+        assert!(
+            o.status.success(),
+            "mcap_read.py:\n{}\n{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        eprintln!("{}", String::from_utf8_lossy(&o.stdout));
+    } else if std::env::var_os("CDPR_REQUIRE_PYTHON").is_some() {
+        panic!("CDPR_REQUIRE_PYTHON is set but `python3 -c 'import mcap'` fails");
+    } else {
+        eprintln!("skipping tests/mcap_read.py: python3 cannot import mcap (pip install mcap)");
+    }
+
+    // play: onto another prefix; a client there sees telemetry flagged PLAYBACK.
+    let ice2 = isolated_config("rec-play").unwrap();
+    let prefix2 = ice2.global.prefix.to_string();
+    let _player = Proc::spawn(
+        "play",
+        &[
+            "play",
+            file.to_str().unwrap(),
+            "--loop",
+            "--rate",
+            "2",
+            "--iceoryx-prefix",
+            &prefix2,
+        ],
+        &dir,
+    );
+    let n = node("test-play", &ice2).unwrap();
+    let client = ClientPorts::open(&n, &ServiceNames::new(ROBOT).unwrap()).unwrap();
+    let mut t = None;
+    let got = wait_for("played telemetry", || {
+        client.receive_telemetry(&mut t).unwrap();
+        t
+    });
+    assert!(got.has(Telemetry::PLAYBACK), "{got:?}");
+}
+
+#[test]
+fn a_killed_recorder_leaves_a_file_info_reads_by_linear_scan() {
+    let dir = temp_dir("rec-kill");
+    let file = dir.join("killed.mcap");
+    let (mut procs, _ice) = session("rec-kill", &file, &dir, Duration::from_millis(2500));
+    procs[0].signal("KILL");
+    for p in procs.iter_mut().skip(1) {
+        p.stop("INT");
+    }
+    let info = info_json(&file);
+    assert_eq!(info["method"], "linear_scan");
+    assert_eq!(info["complete"], false);
+    let tel = channel(&info, "telemetry");
+    assert!(tel["count"].as_u64().unwrap() > 0, "{info:#}");
+    assert!(info["attachments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|a| a == "robot.toml"));
+    let text = ok(&["info", file.to_str().unwrap()]);
+    assert!(text.contains("linear scan: the file has no summary"), "{text}");
+    // Export and replay read it too.
+    ok(&[
+        "export",
+        file.to_str().unwrap(),
+        "--csv",
+        dir.join("csv").to_str().unwrap(),
+    ]);
+    ok(&["replay", file.to_str().unwrap(), "--home", "2,1.75,1.6"]);
+}
