@@ -94,12 +94,20 @@ pub fn run(a: PlayArgs) -> Result<()> {
         start_offset_s: a.start_offset,
         streams,
     };
+    let started = std::time::Instant::now();
     let st = play(&node, &ports, &items, &opts)?;
+    let wall = started.elapsed().as_secs_f64();
+    let span = match (items.first(), items.last()) {
+        (Some(a), Some(b)) => (b.0 - a.0) as f64 * 1e-9,
+        _ => 0.0,
+    };
     eprintln!(
-        "cdpr play: published {} telemetry, {} events in {} pass(es){}",
+        "cdpr play: published {} telemetry, {} events in {} pass(es) in {wall:.3} s \
+         ({:.1}x the recording's {span:.1} s){}",
         st.telemetry,
         st.events,
         st.passes,
+        span * st.passes as f64 / wall.max(1e-9),
         if st.interrupted { " (interrupted)" } else { "" }
     );
     Ok(())

@@ -8,6 +8,8 @@
 //!   alternately; the time from the put to the first telemetry sample of the tick whose
 //!   setpoint reflects it (the core publishes setpoint and telemetry in the same tick, the
 //!   telemetry's `mode` tells which command the tick acted on), read over iceoryx2.
+//! - (d) flood: 10,000 velocity puts per second for 5 s: what the bridge forwards and
+//!   coalesces, and whether the core misses ticks (its overrun counter, telemetry count).
 //! - (c) fan-out: 10 remote subscribers to the 100 Hz `state` key for `CDPR_FANOUT_SECS`
 //!   (default 60 s): samples received by each against the bridge's count of publications,
 //!   and the core's overrun counter and period jitter before and during.
@@ -202,6 +204,39 @@ fn main() {
         }
     );
     op.hold().unwrap();
+
+    // (d) a flood: 10,000 velocity commands per second for 5 s.
+    let c0 = op.status().unwrap().counters;
+    local.receive_telemetry(&mut t).unwrap();
+    let (over0, seq0) = t.map(|t| (t.overruns, t.sequence)).unwrap_or((0, 0));
+    let start = Instant::now();
+    let mut sent = 0u64;
+    while start.elapsed() < Duration::from_secs(5) {
+        // Paced by the clock: the put itself is cheaper than 100 µs.
+        let due = (start.elapsed().as_secs_f64() * 10_000.0) as u64;
+        while sent < due {
+            op.velocity([0.01, 0.0, 0.0], [0.0; 3]).unwrap();
+            sent += 1;
+        }
+        std::hint::spin_loop();
+    }
+    let wall = start.elapsed().as_secs_f64();
+    op.hold().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let c1 = op.status().unwrap().counters;
+    local.receive_telemetry(&mut t).unwrap();
+    let (over1, seq1) = t.map(|t| (t.overruns, t.sequence)).unwrap_or((0, 0));
+    println!(
+        "\n(d) flood: {sent} velocity puts in {wall:.2} s ({:.0}/s); bridge forwarded {}, coalesced {}, \
+         rejected {}; core ticks {} (expected ~{:.0}), overruns during the flood {}",
+        sent as f64 / wall,
+        c1.commands_forwarded - c0.commands_forwarded,
+        c1.commands_coalesced - c0.commands_coalesced,
+        c1.commands_rejected - c0.commands_rejected,
+        seq1.wrapping_sub(seq0),
+        (wall + 0.3) * 1000.0,
+        over1 - over0
+    );
 
     // (c) fan-out to 10 remote subscribers.
     let counts: Vec<Arc<AtomicU64>> = (0..10).map(|_| Arc::new(AtomicU64::new(0))).collect();
