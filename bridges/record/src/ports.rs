@@ -1,16 +1,13 @@
 //! The recorder's and the player's iceoryx2 ports.
 //!
-//! `cdpr_rt::ipc` keeps its service helper private and its `ClientPorts` only subscribe to
-//! telemetry and events, so this module opens the same services with the same
-//! [`PORT_SETTINGS`] (the first process creates a service with them; an `open` asking for
-//! more than a service allows fails, so the settings must be identical). Subscribers ask for
-//! exactly the buffer the service was created with: 4 samples on the high-rate streams, so a
-//! recorder must drain every stream at least every 4 ms at 1 kHz.
-
-use core::time::Duration;
+//! `cdpr_rt::ipc`'s `ClientPorts` only subscribe to telemetry and events, so this module
+//! makes its own ports on the services `cdpr_rt::ipc::service` opens (with the one
+//! [`cdpr_rt::ipc::PORT_SETTINGS`] table). Subscribers ask for exactly the buffer the service was created
+//! with: 128 samples on the high-rate streams, so a recorder may stall 128 ms at 1 kHz
+//! without a loss.
 
 use cdpr_msgs::{DriveFeedback, DriveSetpoint, Event, OperatorCommand, ServiceNames, Stream, Telemetry};
-use cdpr_rt::ipc::{IpcNode, PORT_SETTINGS};
+use cdpr_rt::ipc::IpcNode;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::{ipc, ZeroCopySend};
@@ -33,44 +30,15 @@ fn err(what: &'static str, service: &str, detail: impl core::fmt::Debug) -> Port
     }
 }
 
-/// The (buffer, history) a stream's service is created with, as in `cdpr_rt::ipc`.
-pub fn buffer_of(stream: Stream) -> (usize, usize) {
-    let s = PORT_SETTINGS;
-    match stream {
-        Stream::Command => (s.command_buffer, 0),
-        Stream::Event => (s.event_buffer, s.event_buffer),
-        _ => (s.stream_buffer, 0),
-    }
-}
+pub use cdpr_rt::ipc::buffer_of;
 
 fn service<T: core::fmt::Debug + ZeroCopySend + 'static>(
     node: &IpcNode,
     names: &ServiceNames,
     stream: Stream,
 ) -> Result<PortFactory<ipc::Service, T, ()>, PortError> {
-    let s = PORT_SETTINGS;
-    let (buffer, history) = buffer_of(stream);
-    let name = names.get(stream);
-    let mut attempts = 0;
-    loop {
-        let r = node
-            .service_builder(name)
-            .publish_subscribe::<T>()
-            .max_publishers(s.max_publishers)
-            .max_subscribers(s.max_subscribers)
-            .max_nodes(s.max_nodes)
-            .subscriber_max_buffer_size(buffer)
-            .history_size(history)
-            .open_or_create();
-        match r {
-            Ok(f) => return Ok(f),
-            Err(e) if attempts >= 200 => return Err(err("service", &name.to_string(), e)),
-            Err(_) => {
-                attempts += 1;
-                std::thread::sleep(Duration::from_millis(10));
-            }
-        }
-    }
+    cdpr_rt::ipc::service::<T>(node, names, stream)
+        .map_err(|e| err("service", &names.get(stream).to_string(), e))
 }
 
 type Sub<T> = Subscriber<ipc::Service, T, ()>;

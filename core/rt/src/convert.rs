@@ -68,10 +68,16 @@ pub fn quaternion_of(r: &Matrix3) -> [f64; 4] {
     }
 }
 
-/// The rotation matrix of a quaternion `[w, x, y, z]` (normalised first).
+/// The rotation matrix of a quaternion `[w, x, y, z]`, normalised first (so a slightly
+/// off-unit sample still gives a rotation); a zero or non-finite one gives the identity,
+/// so a display or a check never turns a bad sample into NaNs.
 pub fn matrix_of(q: &[f64; 4]) -> Matrix3 {
     let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let [w, x, y, z] = q.map(|c| c / n);
+    let [w, x, y, z] = if n > 0.0 && n.is_finite() {
+        q.map(|c| c / n)
+    } else {
+        [1.0, 0.0, 0.0, 0.0]
+    };
     Matrix3::new(
         1.0 - 2.0 * (y * y + z * z),
         2.0 * (x * y - w * z),

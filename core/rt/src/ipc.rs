@@ -130,17 +130,27 @@ type Pub<T> = Publisher<ipc::Service, T, ()>;
 type Sub<T> = Subscriber<ipc::Service, T, ()>;
 
 /// A publish-subscribe service of `stream`, opened with [`PORT_SETTINGS`].
-fn service<T: core::fmt::Debug + ZeroCopySend + 'static>(
+/// The (subscriber buffer, history) every process opens `stream`'s service with.
+pub const fn buffer_of(stream: Stream) -> (usize, usize) {
+    let s = PORT_SETTINGS;
+    match stream {
+        Stream::Command => (s.command_buffer, 0),
+        Stream::Event => (s.event_buffer, s.event_buffer),
+        _ => (s.stream_buffer, 0),
+    }
+}
+
+/// Opens (or creates) `stream`'s service with [`PORT_SETTINGS`], retrying while another
+/// process is creating it. Public so that every process (the recorder and player too)
+/// opens services in exactly one way: an `open` asking for more than the service allows
+/// fails, so the settings must be identical everywhere.
+pub fn service<T: core::fmt::Debug + ZeroCopySend + 'static>(
     node: &Node<ipc::Service>,
     names: &ServiceNames,
     stream: Stream,
 ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>, IpcError> {
     let s = PORT_SETTINGS;
-    let (buffer, history) = match stream {
-        Stream::Command => (s.command_buffer, 0),
-        Stream::Event => (s.event_buffer, s.event_buffer),
-        _ => (s.stream_buffer, 0),
-    };
+    let (buffer, history) = buffer_of(stream);
     let name = names.get(stream);
     // Two processes starting together may race to create a service (one sees it "being
     // created" or the system "in flux"): retry for a while before giving up.
@@ -194,11 +204,7 @@ fn subscriber<T: core::fmt::Debug + ZeroCopySend + 'static>(
     names: &ServiceNames,
     stream: Stream,
 ) -> Result<Sub<T>, IpcError> {
-    let buffer = match stream {
-        Stream::Command => PORT_SETTINGS.command_buffer,
-        Stream::Event => PORT_SETTINGS.event_buffer,
-        _ => PORT_SETTINGS.stream_buffer,
-    };
+    let buffer = buffer_of(stream).0;
     service::<T>(node, names, stream)?
         .subscriber_builder()
         .buffer_size(buffer)

@@ -19,26 +19,10 @@ use crate::state::AppState;
 /// Rows: 6 lines and borders.
 pub const HEIGHT: u16 = 8;
 
-/// The rotation matrix of a unit quaternion `[w, x, y, z]` (normalised first, so a
-/// slightly off-unit sample still gives a rotation).
+/// The rotation matrix of a quaternion `[w, x, y, z]`: the loop's own conversion
+/// (normalised, identity for a zero or non-finite quaternion).
 pub fn quat_to_matrix(q: [f64; 4]) -> Matrix3 {
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    let [w, x, y, z] = if n > 0.0 && n.is_finite() {
-        q.map(|c| c / n)
-    } else {
-        [1.0, 0.0, 0.0, 0.0]
-    };
-    Matrix3::new(
-        1.0 - 2.0 * (y * y + z * z),
-        2.0 * (x * y - w * z),
-        2.0 * (x * z + w * y),
-        2.0 * (x * y + w * z),
-        1.0 - 2.0 * (x * x + z * z),
-        2.0 * (y * z - w * x),
-        2.0 * (x * z - w * y),
-        2.0 * (y * z + w * x),
-        1.0 - 2.0 * (x * x + y * y),
-    )
+    cdpr_rt::convert::matrix_of(&q)
 }
 
 /// Roll, pitch, yaw (rad) of a quaternion, with the model's `R = Rz Ry Rx`.
