@@ -274,3 +274,11 @@ fn a_killed_recorder_leaves_a_file_info_reads_by_linear_scan() {
     ]);
     ok(&["replay", file.to_str().unwrap(), "--home", "2,1.75,1.6"]);
 }
+
+#[test]
+fn play_paused_needs_the_tui() {
+    let o = cdpr(&["play", "no-such.mcap", "--paused"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--tui"), "{err}");
+}

@@ -3,12 +3,21 @@
 //!
 //! `--rate X` scales the recorded timing (2: twice as fast); `--rate max` (or 0) publishes
 //! as fast as possible. `--loop` repeats until SIGINT/SIGTERM.
+//!
+//! `--tui`: the player runs on a thread (with its own node: iceoryx2 ports are not `Send`)
+//! and the terminal UI in player mode on this one, reading the played telemetry on the same
+//! prefix; its space / arrow keys go to the player over a channel ([`PlayerSink`]), every
+//! other command is refused. Quitting the UI stops the player. `--paused` starts paused.
 
 use anyhow::{Context, Result};
-use cdpr_record::play::{load, play, PlayOptions};
+use cdpr_model::Robot;
+use cdpr_record::play::{load, play, play_controlled, PlayOptions, PlayStats, PlayerCommand};
 use cdpr_record::ports::PlayerPorts;
 use cdpr_rt::msgs::{ServiceNames, Stream};
+use cdpr_tui::{CommandSink, Outgoing, PlayerControl, SourceError};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
 
 use super::core::PREFIX_ENV;
 
@@ -34,6 +43,31 @@ pub struct PlayArgs {
     /// iceoryx2 prefix. Default: $CDPR_ICEORYX_PREFIX, else iceoryx2's global config.
     #[arg(long, value_name = "PREFIX")]
     pub iceoryx_prefix: Option<String>,
+    /// Show the terminal UI in player mode: space pauses, left/right seek, up/down rate.
+    #[arg(long)]
+    pub tui: bool,
+    /// Start paused (with --tui).
+    #[arg(long, requires = "tui")]
+    pub paused: bool,
+}
+
+/// The UI's commands, for a recording: player requests go to the player thread, anything
+/// else is refused.
+#[derive(Debug)]
+pub struct PlayerSink(pub mpsc::Sender<PlayerCommand>);
+
+impl CommandSink for PlayerSink {
+    fn send(&mut self, o: &Outgoing) -> Result<(), SourceError> {
+        let c = match o {
+            Outgoing::Player(PlayerControl::TogglePause) => PlayerCommand::TogglePause,
+            Outgoing::Player(PlayerControl::SetRate(r)) => PlayerCommand::SetRate(*r),
+            Outgoing::Player(PlayerControl::Seek(s)) => PlayerCommand::Seek(*s),
+            _ => return Err(SourceError::Other("a recording cannot be commanded".into())),
+        };
+        self.0
+            .send(c)
+            .map_err(|_| SourceError::Other("the player has stopped".into()))
+    }
 }
 
 pub fn parse_rate(s: &str) -> Result<f64> {
@@ -76,8 +110,10 @@ pub fn run(a: PlayArgs) -> Result<()> {
     if bad > 0 {
         eprintln!("cdpr play: {bad} messages could not be decoded and are skipped");
     }
-    let node = cdpr_rt::ipc::node("cdpr-play", &ipc)?;
-    let ports = PlayerPorts::open(&node, &names)?;
+    let span = match (items.first(), items.last()) {
+        (Some(a), Some(b)) => (b.0 - a.0) as f64 * 1e-9,
+        _ => 0.0,
+    };
     eprintln!(
         "cdpr play: {} samples of {robot} at rate {}{}",
         items.len(),
@@ -93,14 +129,21 @@ pub fn run(a: PlayArgs) -> Result<()> {
         looped: a.looped,
         start_offset_s: a.start_offset,
         streams,
+        start_paused: a.paused,
     };
     let started = std::time::Instant::now();
-    let st = play(&node, &ports, &items, &opts)?;
-    let wall = started.elapsed().as_secs_f64();
-    let span = match (items.first(), items.last()) {
-        (Some(a), Some(b)) => (b.0 - a.0) as f64 * 1e-9,
-        _ => 0.0,
+    let st = if a.tui {
+        let model = match cdpr_record::info::config_attachment(&buf) {
+            Some(toml) => Robot::from_toml_str(&toml, "the recording's robot.toml")?,
+            None => Robot::default_robot(),
+        };
+        run_with_tui(&model, &names, &ipc, prefix.as_deref(), items, opts, rate)?
+    } else {
+        let node = cdpr_rt::ipc::node("cdpr-play", &ipc)?;
+        let ports = PlayerPorts::open(&node, &names)?;
+        play(&node, &ports, &items, &opts)?
     };
+    let wall = started.elapsed().as_secs_f64();
     eprintln!(
         "cdpr play: published {} telemetry, {} events in {} pass(es) in {wall:.3} s \
          ({:.1}x the recording's {span:.1} s){}",
@@ -111,4 +154,120 @@ pub fn run(a: PlayArgs) -> Result<()> {
         if st.interrupted { " (interrupted)" } else { "" }
     );
     Ok(())
+}
+
+/// The player on a thread, the UI in player mode here; returns when both are done.
+fn run_with_tui(
+    model: &Robot,
+    names: &ServiceNames,
+    ipc: &cdpr_rt::ipc::Config,
+    prefix: Option<&str>,
+    items: Vec<(u64, cdpr_record::ports::Sample)>,
+    opts: PlayOptions,
+    rate: f64,
+) -> Result<PlayStats> {
+    let (tx, rx) = mpsc::channel();
+    let (ready_tx, ready_rx) = mpsc::sync_channel::<Result<(), String>>(1);
+    let stop = Arc::new(AtomicBool::new(false));
+    let paused = opts.start_paused;
+    let player = {
+        let (names, ipc, stop) = (names.clone(), ipc.clone(), stop.clone());
+        std::thread::Builder::new()
+            .name("cdpr-play".into())
+            .spawn(move || -> Result<PlayStats> {
+                let opened = cdpr_rt::ipc::node("cdpr-play", &ipc)
+                    .map_err(anyhow::Error::from)
+                    .and_then(|n| Ok((PlayerPorts::open(&n, &names)?, n)));
+                let (ports, node) = match opened {
+                    Ok(x) => x,
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(format!("{e:#}")));
+                        return Err(e);
+                    }
+                };
+                let _ = ready_tx.send(Ok(()));
+                let r = play_controlled(&node, &ports, &items, &opts, Some(&rx));
+                // SIGINT/SIGTERM (or a failure) ends the UI too; a finished play leaves it up.
+                // (Quitting the UI closes the channel, which also ends the play "interrupted".)
+                if r.as_ref().map_or(true, |s| s.interrupted) {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                Ok(r?)
+            })?
+    };
+    match ready_rx.recv() {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => anyhow::bail!("the player: {e}"),
+        Err(_) => anyhow::bail!("the player thread ended before opening its ports"),
+    }
+    let ui = (|| -> Result<()> {
+        let mut source = cdpr_tui::IceoryxSource::open_with_config(names, ipc, prefix.unwrap_or("default"))?;
+        let mut state = cdpr_tui::AppState::new(model, cdpr_tui::Mode::Player);
+        state.player.paused = paused;
+        state.player.rate = if rate > 0.0 {
+            rate.clamp(
+                cdpr_tui::action::PLAYER_RATE_MIN,
+                cdpr_tui::action::PLAYER_RATE_MAX,
+            )
+        } else {
+            cdpr_tui::action::PLAYER_RATE_MAX
+        };
+        let mut sink = PlayerSink(tx);
+        cdpr_tui::run(
+            &mut source,
+            &mut sink,
+            state,
+            cdpr_tui::RunOptions {
+                title: format!("cdpr play — {}", names.robot()),
+                mode: cdpr_tui::Mode::Player,
+                stop: stop.clone(),
+                ..cdpr_tui::RunOptions::default()
+            },
+        )?;
+        Ok(())
+    })();
+    // The sink (the sender) is gone now: the player sees the channel close and stops.
+    let played = player
+        .join()
+        .map_err(|_| anyhow::anyhow!("the player thread panicked"))?;
+    ui?;
+    played
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sink_forwards_player_requests_and_refuses_the_rest() {
+        let (tx, rx) = mpsc::channel();
+        let mut sink = PlayerSink(tx);
+        sink.send(&Outgoing::Player(PlayerControl::TogglePause)).unwrap();
+        sink.send(&Outgoing::Player(PlayerControl::SetRate(2.0))).unwrap();
+        sink.send(&Outgoing::Player(PlayerControl::Seek(-5.0))).unwrap();
+        let got: Vec<_> = rx.try_iter().collect();
+        assert_eq!(
+            got,
+            [
+                PlayerCommand::TogglePause,
+                PlayerCommand::SetRate(2.0),
+                PlayerCommand::Seek(-5.0)
+            ]
+        );
+        for o in [
+            Outgoing::Estop,
+            Outgoing::Hold,
+            Outgoing::Acquire,
+            Outgoing::Reset,
+        ] {
+            let e = sink.send(&o).unwrap_err();
+            assert!(
+                matches!(&e, SourceError::Other(m) if m == "a recording cannot be commanded"),
+                "{e}"
+            );
+        }
+        assert!(rx.try_recv().is_err());
+        drop(rx);
+        assert!(sink.send(&Outgoing::Player(PlayerControl::TogglePause)).is_err());
+    }
 }
