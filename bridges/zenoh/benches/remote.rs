@@ -238,6 +238,29 @@ fn main() {
         over1 - over0
     );
 
+    // Baseline for (c): the core's jitter with no remote subscriber, as long as (c) runs.
+    let sample_jitter = |secs: u64, t: &mut Option<Telemetry>| {
+        let mut v = Vec::new();
+        let end = Instant::now() + Duration::from_secs(secs);
+        while Instant::now() < end {
+            if local.receive_telemetry(t).unwrap() {
+                if let Some(x) = t {
+                    v.push(x.jitter_ns);
+                }
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        v
+    };
+    local.receive_telemetry(&mut t).unwrap();
+    let o0 = t.map(|t| t.overruns).unwrap_or(0);
+    let mut quiet = sample_jitter(fanout_secs as u64, &mut t);
+    let o1 = t.map(|t| t.overruns).unwrap_or(0);
+    println!("\n(c0) {fanout_secs} s with no remote subscriber: core overruns {}", o1 - o0);
+    if !quiet.is_empty() {
+        stats("(c0) core period jitter, no remote subscriber (baseline)", &mut quiet);
+    }
+
     // (c) fan-out to 10 remote subscribers.
     let counts: Vec<Arc<AtomicU64>> = (0..10).map(|_| Arc::new(AtomicU64::new(0))).collect();
     let mut sessions = Vec::new();
