@@ -256,9 +256,15 @@ fn main() {
     let o0 = t.map(|t| t.overruns).unwrap_or(0);
     let mut quiet = sample_jitter(fanout_secs as u64, &mut t);
     let o1 = t.map(|t| t.overruns).unwrap_or(0);
-    println!("\n(c0) {fanout_secs} s with no remote subscriber: core overruns {}", o1 - o0);
+    println!(
+        "\n(c0) {fanout_secs} s with no remote subscriber: core overruns {}",
+        o1 - o0
+    );
     if !quiet.is_empty() {
-        stats("(c0) core period jitter, no remote subscriber (baseline)", &mut quiet);
+        stats(
+            "(c0) core period jitter, no remote subscriber (baseline)",
+            &mut quiet,
+        );
     }
 
     // (c) fan-out to 10 remote subscribers.
