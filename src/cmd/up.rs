@@ -213,6 +213,46 @@ fn wait_for_telemetry(sys: &mut System, robot: &str, endpoint: &str) -> Result<(
     )
 }
 
+/// When the terminal goes away (SIGHUP: the window closed, the SSH link dropped), the UI
+/// thread can be stuck inside crossterm's event poll, which spins on a hung-up tty and never
+/// returns to look at the stop flag. So once `stop` is set, this thread gives the UI 2 s to
+/// return; if it has not, it stops the children itself (SIGTERM, then SIGKILL after 3 s)
+/// and exits the process.
+static UI_RETURNED: AtomicBool = AtomicBool::new(false);
+
+fn hangup_watchdog(stop: &Arc<AtomicBool>, pids: Vec<u32>) {
+    let stop = stop.clone();
+    std::thread::spawn(move || {
+        while !stop.load(Ordering::SeqCst) {
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        std::thread::sleep(Duration::from_secs(2));
+        if UI_RETURNED.load(Ordering::SeqCst) {
+            // The main thread is stopping the children in order (the recorder last).
+            return;
+        }
+        let alive = |pid: u32| std::path::Path::new(&format!("/proc/{pid}")).exists();
+        for &pid in &pids {
+            // SAFETY: kill(2) on our own children; they are not reaped while the main
+            // thread is stuck, so the pids cannot have been reused.
+            unsafe {
+                libc::kill(pid as libc::pid_t, libc::SIGTERM);
+            }
+        }
+        let end = Instant::now() + Duration::from_secs(3);
+        while Instant::now() < end && pids.iter().any(|&p| alive(p)) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        for &pid in &pids {
+            // SAFETY: as above.
+            unsafe {
+                libc::kill(pid as libc::pid_t, libc::SIGKILL);
+            }
+        }
+        std::process::exit(0);
+    });
+}
+
 pub fn run(a: UpArgs) -> Result<()> {
     anyhow::ensure!(
         a.rate.is_finite() && a.rate > 0.0,
@@ -272,7 +312,10 @@ pub fn run(a: UpArgs) -> Result<()> {
             connect: vec![local],
             ..ZenohArgs::default()
         };
-        crate::cmd::tui::run_local(&robot, &names, &prefix, Some(&zenoh), "tui", stop.clone())?;
+        hangup_watchdog(&stop, sys.procs.iter().map(|p| p.child.id()).collect());
+        let ui = crate::cmd::tui::run_local(&robot, &names, &prefix, Some(&zenoh), "tui", stop.clone());
+        UI_RETURNED.store(true, Ordering::SeqCst);
+        ui?;
     }
     eprintln!("cdpr up: stopping");
     sys.stop(Duration::from_secs(3));
