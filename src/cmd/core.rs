@@ -127,19 +127,28 @@ pub fn load_trajectories(dir: &Path) -> Result<Vec<(String, Trajectory)>> {
     Ok(out)
 }
 
+/// The trajectories of `--trajectories DIR`, or of `configs/trajectories` when it exists
+/// (the core and a replay of it must know the same ones).
+pub fn trajectories_from(dir: Option<&Path>) -> Result<Vec<(String, Trajectory)>> {
+    match dir {
+        Some(d) => load_trajectories(d),
+        None => {
+            let d = Path::new(DEFAULT_TRAJECTORIES);
+            if d.is_dir() {
+                load_trajectories(d)
+            } else {
+                Ok(Vec::new())
+            }
+        }
+    }
+}
+
 pub fn run(a: CoreArgs) -> Result<()> {
     let p = a.process.resolve()?;
     let mut cfg = TickConfig::for_robot(&p.robot, a.process.rate);
     cfg.home = p.home;
     cfg.controller = a.process.controller;
-    let dir = a.trajectories.clone().or_else(|| {
-        let d = PathBuf::from(DEFAULT_TRAJECTORIES);
-        d.is_dir().then_some(d)
-    });
-    let trajectories = match &dir {
-        Some(d) => load_trajectories(d)?,
-        None => Vec::new(),
-    };
+    let trajectories = trajectories_from(a.trajectories.as_deref())?;
     let tick = CoreTick::with_trajectories(&p.robot, cfg, trajectories);
     tracing::info!(
         trajectories = ?tick.trajectory_names().collect::<Vec<_>>(),

@@ -17,7 +17,7 @@ use cdpr_rt::{CoreTick, TickConfig};
 use std::io::Write;
 use std::path::PathBuf;
 
-use super::core::{load_trajectories, DEFAULT_TRAJECTORIES};
+use super::core::trajectories_from;
 
 #[derive(clap::Args, Debug)]
 pub struct ReplayArgs {
@@ -79,14 +79,7 @@ pub fn run(a: ReplayArgs) -> Result<()> {
         None if first.is_some_and(|t| !t.has(Telemetry::COMPENSATION_ACTIVE)) => ControllerKind::Plain,
         None => ControllerKind::Kinetostatic,
     };
-    let dir = a.trajectories.clone().or_else(|| {
-        let d = PathBuf::from(DEFAULT_TRAJECTORIES);
-        d.is_dir().then_some(d)
-    });
-    let trajectories = match &dir {
-        Some(d) => load_trajectories(d)?,
-        None => Vec::new(),
-    };
+    let trajectories = trajectories_from(a.trajectories.as_deref())?;
     let mut tick = CoreTick::with_trajectories(&robot, cfg, trajectories);
     let mut csv = match &a.out {
         Some(d) => {

@@ -21,10 +21,9 @@ use std::time::{Duration, Instant};
 
 use cdpr_msgs::{Stream, Telemetry};
 use cdpr_rt::ipc::{wait, IpcNode};
-use mcap::read::Options;
 
 use crate::ports::{PlayerPorts, Sample};
-use crate::topics::{decode, stream_of_topic};
+use crate::topics::{cdpr_messages, decode};
 use crate::RecordError;
 
 /// How to play.
@@ -172,14 +171,7 @@ pub struct PlayStats {
 pub fn load(buf: &[u8], streams: &[Stream]) -> Result<(Vec<(u64, Sample)>, u64), RecordError> {
     let mut out = Vec::new();
     let mut bad = 0;
-    for m in mcap::MessageStream::new_with_options(buf, Options::IgnoreEndMagic.into())? {
-        let Ok(m) = m else { break };
-        if !m.channel.topic.starts_with("/cdpr/") {
-            continue;
-        }
-        let Some(s) = stream_of_topic(&m.channel.topic) else {
-            continue;
-        };
+    for (s, m) in cdpr_messages(buf)? {
         if !matches!(s, Stream::Telemetry | Stream::Event) || !streams.contains(&s) {
             continue;
         }

@@ -29,11 +29,10 @@ use std::collections::{BTreeMap, HashMap};
 
 use cdpr_msgs::{DriveFeedback, DriveSetpoint, Event, EventKind, OperatorCommand, Telemetry};
 use cdpr_rt::{CoreTick, TickInputs, TickOutputs};
-use mcap::read::Options;
 use serde::Serialize;
 
 use crate::ports::Sample;
-use crate::topics::{decode, stream_of_topic};
+use crate::topics::{cdpr_messages, decode};
 use crate::RecordError;
 
 /// The cdpr streams of a recording, decoded, with their log times.
@@ -50,14 +49,7 @@ pub struct Recorded {
 /// Decodes every cdpr message of `buf` (a cut-short file up to its last whole chunk).
 pub fn load(buf: &[u8]) -> Result<Recorded, RecordError> {
     let mut r = Recorded::default();
-    for m in mcap::MessageStream::new_with_options(buf, Options::IgnoreEndMagic.into())? {
-        let Ok(m) = m else { break };
-        if !m.channel.topic.starts_with("/cdpr/") {
-            continue;
-        }
-        let Some(s) = stream_of_topic(&m.channel.topic) else {
-            continue;
-        };
+    for (s, m) in cdpr_messages(buf)? {
         match decode(s, &m.data) {
             Ok(Sample::Command(c)) => r.commands.push((m.log_time, c)),
             Ok(Sample::Setpoint(c)) => r.setpoints.push((m.log_time, c)),

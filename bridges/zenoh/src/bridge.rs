@@ -9,7 +9,7 @@
 //! subscriber), and Zenoh publications use `CongestionControl::Drop`, so a slow or dead
 //! remote subscriber can only lose telemetry, never slow anything down.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -86,7 +86,7 @@ struct Context {
     robot_toml: String,
     check: Mutex<TensionSolver>,
     min_margin: f64,
-    event_sequence: Mutex<u32>,
+    event_sequence: AtomicU32,
 }
 
 impl Context {
@@ -100,11 +100,10 @@ impl Context {
     }
 
     fn publish_event(&self, mut e: Event, field: Option<String>, message: Option<String>) {
-        {
-            let mut s = self.event_sequence.lock().unwrap_or_else(|p| p.into_inner());
-            *s = s.wrapping_add(1);
-            e.sequence = *s;
-        }
+        e.sequence = self
+            .event_sequence
+            .fetch_add(1, Ordering::Relaxed)
+            .wrapping_add(1);
         e.timestamp_ns = self.now_ns();
         let mut json = EventJson::from(&e);
         if field.is_some() {
@@ -217,7 +216,7 @@ pub fn run_bridge(
         robot_toml: robot_toml.to_string(),
         check: Mutex::new(TensionSolver::new(robot)),
         min_margin: tick.safety.min_margin,
-        event_sequence: Mutex::new(0),
+        event_sequence: AtomicU32::new(0),
         kick,
     });
     let declared = |key: String| {
