@@ -47,6 +47,8 @@ enum Command {
     Export(cmd::export::ExportArgs),
     /// Publish a recording's telemetry and events on iceoryx2 (PLAYBACK flag set).
     Play(cmd::play::PlayArgs),
+    /// Steer a running `cdpr play --to zenoh`: status, pause, resume, seek S, rate X.
+    Player(cmd::player::PlayerArgs),
     /// Re-run the core's tick on a recording's commands and feedback; compare setpoints.
     Replay(cmd::replay::ReplayArgs),
 }
@@ -69,6 +71,7 @@ fn main() -> std::process::ExitCode {
         Command::Info(a) => cmd::info::run(a),
         Command::Export(a) => cmd::export::run(a),
         Command::Play(a) => cmd::play::run(a),
+        Command::Player(a) => cmd::player::run(a),
         Command::Replay(a) => cmd::replay::run(a),
     };
     match result {

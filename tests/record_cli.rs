@@ -273,12 +273,44 @@ fn a_killed_recorder_leaves_a_file_info_reads_by_linear_scan() {
         dir.join("csv").to_str().unwrap(),
     ]);
     ok(&["replay", file.to_str().unwrap(), "--home", "2,1.75,1.6"]);
+    // And play streams it, up to its last whole chunk.
+    let ice2 = isolated_config("rec-kill-play").unwrap();
+    let o = cdpr(&[
+        "play",
+        file.to_str().unwrap(),
+        "--rate",
+        "max",
+        "--iceoryx-prefix",
+        &ice2.global.prefix.to_string(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let played: u64 = err
+        .split("published ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no count in {err}"));
+    assert_eq!(played, tel["count"].as_u64().unwrap(), "{err}");
 }
 
 #[test]
-fn play_paused_needs_the_tui() {
+fn bad_play_and_record_option_combinations_are_refused() {
     let o = cdpr(&["play", "no-such.mcap", "--paused"]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("--tui"), "{err}");
+    assert!(err.contains("--tui") && err.contains("--to zenoh"), "{err}");
+    let o = cdpr(&[
+        "record",
+        "--remote",
+        "--topics",
+        "setpoint,feedback",
+        "--out",
+        "/dev/null",
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("never leave the robot's host"));
+    let o = cdpr(&["play", "no-such.mcap", "--tui", "--to", "zenoh"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not with --to zenoh"));
 }

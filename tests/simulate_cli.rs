@@ -68,12 +68,12 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 }
 
 #[test]
-fn simulate_every_trajectory_with_both_controllers() {
+fn simulate_every_trajectory_with_every_controller() {
     let rate = 200.0;
     for n in 1..=3 {
         let file = trajectories().join(format!("trajectory{n}.toml"));
         let tr = Trajectory::load(&file).unwrap();
-        for controller in ["plain", "kinetostatic"] {
+        for controller in ["plain", "kinetostatic", "task"] {
             let out = tmp(&format!("sim{n}-{controller}"));
             let o = cdpr(&[
                 "simulate",
@@ -110,7 +110,10 @@ fn simulate_every_trajectory_with_both_controllers() {
                 );
             }
             assert!(j["theta_e_max_deg"].as_f64().unwrap().is_finite());
-            for png in ["sphere_rates.png", "plate.png"] {
+            for k in ["center_error_max_mm", "orientation_error_max_deg"] {
+                assert!(j[k].as_f64().is_some_and(f64::is_finite), "{what}: {k}");
+            }
+            for png in ["sphere_rates.png", "plate.png", "sphere.png"] {
                 let b = std::fs::read(out.join(png)).unwrap();
                 assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{what}: {png}");
             }

@@ -1,14 +1,19 @@
-//! `cdpr arrange`: the cable arrangement with the largest static workspace.
+//! `cdpr arrange`: the cable arrangement with the largest static workspace (the paper's,
+//! at fixed orientation) or the largest equilibrium workspace (orientation free, stable,
+//! tilt bounded), optionally repeated for plates with the anchor points spread wider.
 
 use crate::args::{parse_counts, ConfigArg};
+use crate::cmd::equilibrium_ws::{tilt_stats, TiltStats};
 use anyhow::{bail, Context, Result};
 use cdpr_model::arrange::{Enumeration, SingleSet};
-use cdpr_model::search::{search, SearchOptions};
+use cdpr_model::equilibrium_ws::EquilibriumPoint;
+use cdpr_model::plate_scale::scaled_plate;
+use cdpr_model::search::{all_ids, search, strided_ids, Objective, Ranked, SearchOptions, SearchResult};
 use cdpr_model::tension::{Method, Mode};
-use cdpr_model::workspace::{evaluate, Grid};
+use cdpr_model::workspace::{evaluate, Grid, PointResult};
 use cdpr_model::{Matrix3, Robot, Vector3};
-use serde_json::json;
-use std::path::PathBuf;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -23,9 +28,26 @@ pub struct ArrangeArgs {
     /// Grid intervals `n_x,n_y,n_z`.
     #[arg(long, value_name = "NX,NY,NZ", default_value = "10,10,10")]
     pub grid: String,
-    /// Workspace mode used to rank arrangements.
+    /// What to rank by: `workspace` (the paper's static workspace at R = I, in `--mode`) or
+    /// `equilibrium` (points with a stable equilibrium in bounds, orientation free, least
+    /// tilt at most `--max-tilt`; as `cdpr workspace --mode equilibrium`).
+    #[arg(long, default_value = "workspace")]
+    pub objective: ObjectiveArg,
+    /// Workspace mode used to rank arrangements (`--objective workspace`).
     #[arg(long, default_value = "plate")]
     pub mode: Mode,
+    /// `--objective equilibrium`: the largest least tilt theta_e (DEGREES) a point may need.
+    /// Default 180 (no bound).
+    #[arg(long, value_name = "DEG")]
+    pub max_tilt: Option<f64>,
+    /// Repeat the study for plates whose candidate anchor points R1..R15 are scaled radially
+    /// (x and y in F1, z kept) by each factor, e.g. `0.75,1,1.5,2`, and compare.
+    #[arg(long, value_name = "S1,S2,...")]
+    pub plate_scale: Option<String>,
+    /// Evaluate only N arrangements spread evenly over the enumeration (id = j * len / N):
+    /// a fixed subset, to time or preview a long search.
+    #[arg(long, value_name = "N")]
+    pub sample: Option<usize>,
     /// How many of the best arrangements to print.
     #[arg(long, default_value_t = 10)]
     pub top: usize,
@@ -46,11 +68,211 @@ pub struct ArrangeArgs {
     pub json: bool,
 }
 
+impl ArrangeArgs {
+    /// `--max-tilt` as given (degrees), 180 when absent.
+    fn max_tilt_deg(&self) -> f64 {
+        self.max_tilt.unwrap_or(180.0)
+    }
+}
+
+/// `--objective`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjectiveArg {
+    Workspace,
+    Equilibrium,
+}
+
+impl std::str::FromStr for ObjectiveArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "workspace" => Ok(Self::Workspace),
+            "equilibrium" => Ok(Self::Equilibrium),
+            _ => Err(format!(
+                "unknown objective `{s}` (expected `workspace` or `equilibrium`)"
+            )),
+        }
+    }
+}
+
+impl ObjectiveArg {
+    fn as_str(self) -> &'static str {
+        match self {
+            Self::Workspace => "workspace",
+            Self::Equilibrium => "equilibrium",
+        }
+    }
+}
+
+/// Parses `--plate-scale`: comma-separated positive numbers.
+fn parse_scales(s: &str) -> Result<Vec<f64>> {
+    let mut out = Vec::new();
+    for p in s.split(',').map(str::trim) {
+        let v: f64 = p
+            .parse()
+            .with_context(|| format!("--plate-scale: `{p}` is not a number"))?;
+        if !(v.is_finite() && v > 0.0) {
+            bail!("--plate-scale: every factor must be a positive number, got `{p}`");
+        }
+        out.push(v);
+    }
+    Ok(out)
+}
+
+/// One arrangement evaluated in full, for the report and the pictures.
+struct Score {
+    n_s: usize,
+    r_s: f64,
+    /// Workspace objective: the smallest capacity margin over the workspace (N).
+    margin_min: Option<f64>,
+    /// Equilibrium objective: the least tilts over the workspace.
+    tilt: Option<TiltStats>,
+    points: Points,
+}
+
+enum Points {
+    Workspace(Vec<PointResult>),
+    Equilibrium(Vec<EquilibriumPoint>),
+}
+
+impl Score {
+    fn json(&self) -> Value {
+        json!({
+            "n_s": self.n_s,
+            "r_s": self.r_s,
+            "capacity_margin_min": self.margin_min,
+            "tilt_deg_min": self.tilt.map(|t| t.min),
+            "tilt_deg_median": self.tilt.map(|t| t.median),
+            "tilt_deg_max": self.tilt.map(|t| t.max),
+        })
+    }
+
+    /// `R_S` and, for the equilibrium objective, the least tilts, in words.
+    fn brief(&self) -> String {
+        match self.tilt {
+            Some(t) => format!(
+                "N_S {:>5}, R_S {:>6.2} %, tilt {:.1}/{:.1}/{:.1} deg",
+                self.n_s,
+                100.0 * self.r_s,
+                t.min,
+                t.median,
+                t.max
+            ),
+            None => format!("N_S {:>5}, R_S {:>6.2} %", self.n_s, 100.0 * self.r_s),
+        }
+    }
+}
+
+fn score(robot: &Robot, opts: &SearchOptions) -> Score {
+    let points = opts.grid.len() as f64;
+    match opts.objective {
+        Objective::Workspace => {
+            let mut pts = Vec::new();
+            let s = evaluate(
+                robot,
+                &opts.grid,
+                &opts.orientation,
+                opts.mode,
+                Method::MinNorm,
+                &opts.m_ext,
+                |p| pts.push(*p),
+            );
+            Score {
+                n_s: s.feasible,
+                r_s: s.ratio,
+                margin_min: (s.feasible > 0).then_some(s.margin_min),
+                tilt: None,
+                points: Points::Workspace(pts),
+            }
+        }
+        Objective::Equilibrium { max_tilt } => {
+            let mut pts = Vec::new();
+            let n = cdpr_model::equilibrium_ws::evaluate(robot, &opts.grid, max_tilt, |p| pts.push(*p));
+            Score {
+                n_s: n,
+                r_s: n as f64 / points,
+                margin_min: None,
+                tilt: tilt_stats(&pts),
+                points: Points::Equilibrium(pts),
+            }
+        }
+    }
+}
+
+/// One search and what it found.
+struct Study {
+    res: SearchResult,
+    secs: f64,
+    best: Ranked,
+    best_robot: Robot,
+    best_score: Score,
+    current: Score,
+}
+
+fn study(
+    robot: &Robot,
+    e: &Enumeration,
+    ids: &[usize],
+    opts: &SearchOptions,
+    cancel: &AtomicBool,
+    label: &str,
+) -> Result<Study> {
+    tracing::info!(
+        arrangements = ids.len(),
+        points = opts.grid.len(),
+        label,
+        "searching"
+    );
+    let bar = crate::cmd::progress::bar(ids.len() as u64, "arrangements");
+    let start = std::time::Instant::now();
+    let res = search(robot, e, ids, opts, &|k| bar.inc(k), cancel);
+    bar.finish_and_clear();
+    let secs = start.elapsed().as_secs_f64();
+    let Some(best) = res.top.first().copied() else {
+        bail!("no arrangement was evaluated (cancelled at once?)");
+    };
+    let best_robot = robot
+        .with_arrangement(e.arrangement(best.id))
+        .map_err(|(f, r)| anyhow::anyhow!("{f}: {r}"))?;
+    let best_score = score(&best_robot, opts);
+    let current = score(robot, opts);
+    Ok(Study {
+        res,
+        secs,
+        best,
+        best_robot,
+        best_score,
+        current,
+    })
+}
+
 pub fn run(a: ArrangeArgs) -> Result<()> {
     let (robot, text) = a.config.load_with_text()?;
     let n = parse_counts::<3>(&a.grid, "--grid")?;
     if a.top == 0 {
         bail!("--top: must be at least 1");
+    }
+    let objective = match (a.objective, a.max_tilt) {
+        (ObjectiveArg::Workspace, Some(_)) => {
+            bail!("--max-tilt: only with --objective equilibrium (the workspace objective fixes R = I)")
+        }
+        (ObjectiveArg::Workspace, None) => Objective::Workspace,
+        (ObjectiveArg::Equilibrium, _) => {
+            let t = a.max_tilt_deg();
+            if !(t.is_finite() && t > 0.0 && t <= 180.0) {
+                bail!("--max-tilt: must be a number of degrees in (0, 180], got {t}");
+            }
+            Objective::Equilibrium {
+                max_tilt: t.to_radians(),
+            }
+        }
+    };
+    let scales = a.plate_scale.as_deref().map(parse_scales).transpose()?;
+    if scales.is_some() && a.write_config.is_some() {
+        bail!("--write-config: not with --plate-scale (which of the plates would it write?)");
+    }
+    if a.sample == Some(0) {
+        bail!("--sample: must be at least 1");
     }
     if let Some(t) = a.threads {
         rayon::ThreadPoolBuilder::new()
@@ -59,11 +281,16 @@ pub fn run(a: ArrangeArgs) -> Result<()> {
             .context("--threads")?;
     }
     let e = Enumeration::new(&robot, a.set);
+    let ids = match a.sample {
+        Some(k) => strided_ids(e.len(), k),
+        None => all_ids(e.len()),
+    };
     let opts = SearchOptions {
         grid: Grid::of(&robot, n),
         orientation: Matrix3::identity(),
         mode: a.mode,
         m_ext: Vector3::zeros(),
+        objective,
         top_k: a.top,
         prune: !a.no_prune,
     };
@@ -73,85 +300,127 @@ pub fn run(a: ArrangeArgs) -> Result<()> {
         ctrlc::set_handler(move || c.store(true, Ordering::Relaxed))
             .context("installing the Ctrl-C handler")?;
     }
-    tracing::info!(arrangements = e.len(), points = opts.grid.len(), "searching");
-    let bar = crate::cmd::progress::bar(e.len() as u64, "arrangements");
-    let start = std::time::Instant::now();
-    let res = search(&robot, &e, 0..e.len(), &opts, &|k| bar.inc(k), &cancel);
-    bar.finish_and_clear();
-    let secs = start.elapsed().as_secs_f64();
-    let Some(best) = res.top.first().copied() else {
-        bail!("no arrangement was evaluated (cancelled at once?)");
-    };
-    let best_robot = robot
-        .with_arrangement(e.arrangement(best.id))
-        .map_err(|(f, r)| anyhow::anyhow!("{f}: {r}"))?;
-
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let arr_png = a.out.join("best-arrangement.png");
-    plot_arrangement(
-        &best_robot,
-        &arr_png,
-        &format!(
-            "{}: best arrangement (id {}), R_S = {:.1} %",
-            robot.name,
-            best.id,
-            100.0 * best.ratio
-        ),
-    )?;
-    let mut pts = Vec::new();
-    let s = evaluate(
-        &best_robot,
-        &opts.grid,
-        &opts.orientation,
-        opts.mode,
-        Method::MinNorm,
-        &opts.m_ext,
-        |p| pts.push(*p),
-    );
-    let ws_png = a.out.join("best-workspace.png");
-    crate::cmd::workspace::plot(
-        &best_robot,
-        &ws_png,
-        &format!(
-            "{}: workspace of the best arrangement, {} mode",
-            robot.name, a.mode
-        ),
-        &pts,
-    )?;
-    let current = e.id_of(&robot.arrangement);
-    let current_ns =
-        cdpr_model::workspace::count_feasible(&robot, &opts.grid, &opts.orientation, opts.mode, &opts.m_ext);
+    match scales {
+        Some(s) => run_scales(&a, &robot, &e, &ids, &opts, &s, &cancel),
+        None => run_one(&a, &robot, &text, &e, &ids, &opts, &cancel),
+    }
+}
 
-    let describe = |id: usize| {
-        let r = e.arrangement(id);
-        (0..8)
-            .map(|i| format!("A{}-R{}", r.exit[i] + 1, r.anchor[i] + 1))
-            .collect::<Vec<_>>()
-    };
-    let doc = json!({
+fn describe(e: &Enumeration, id: usize) -> Vec<String> {
+    let r = e.arrangement(id);
+    (0..8)
+        .map(|i| format!("A{}-R{}", r.exit[i] + 1, r.anchor[i] + 1))
+        .collect()
+}
+
+/// What the objective is called in titles and tables.
+fn objective_label(a: &ArrangeArgs, opts: &SearchOptions) -> String {
+    match opts.objective {
+        Objective::Workspace => format!("static workspace, {} mode, R = I", a.mode),
+        Objective::Equilibrium { .. } => {
+            format!("equilibrium workspace, stable, tilt <= {} deg", a.max_tilt_deg())
+        }
+    }
+}
+
+fn common_json(
+    a: &ArrangeArgs,
+    robot: &Robot,
+    e: &Enumeration,
+    ids: &[usize],
+    opts: &SearchOptions,
+) -> Value {
+    json!({
         "robot": robot.name,
         "set": format!("{:?}", a.set).to_lowercase(),
         "arrangements": e.len(),
-        "examined": res.examined,
-        "pruned": res.pruned,
-        "point_tests": res.point_tests,
-        "cancelled": res.cancelled,
-        "grid": n,
+        "searched": ids.len(),
+        "grid": opts.grid.n,
         "points": opts.grid.len(),
+        "objective": a.objective.as_str(),
         "mode": a.mode.as_str(),
-        "seconds": secs,
-        "top": res.top.iter().map(|r| json!({"id": r.id, "n_s": r.feasible, "r_s": r.ratio, "cables": describe(r.id)})).collect::<Vec<_>>(),
-        "current": {"id": current, "n_s": current_ns, "r_s": current_ns as f64 / opts.grid.len() as f64},
-        "best_margin_min": if s.feasible > 0 { json!(s.margin_min) } else { json!(null) },
-    });
+        "max_tilt_deg": match opts.objective {
+            Objective::Equilibrium { .. } => json!(a.max_tilt_deg()),
+            Objective::Workspace => json!(null),
+        },
+    })
+}
+
+fn plot_workspace(robot: &Robot, png: &Path, title: &str, s: &Score) -> Result<()> {
+    match &s.points {
+        Points::Workspace(p) => crate::cmd::workspace::plot(robot, png, title, p),
+        Points::Equilibrium(p) => crate::cmd::equilibrium_ws::plot(robot, png, title, p),
+    }
+}
+
+fn run_one(
+    a: &ArrangeArgs,
+    robot: &Robot,
+    text: &str,
+    e: &Enumeration,
+    ids: &[usize],
+    opts: &SearchOptions,
+    cancel: &AtomicBool,
+) -> Result<()> {
+    let st = study(robot, e, ids, opts, cancel, "")?;
+    let (best, res) = (st.best, &st.res);
+    let what = objective_label(a, opts);
+    let arr_png = a.out.join("best-arrangement.png");
+    plot_arrangement(
+        &st.best_robot,
+        &arr_png,
+        &format!(
+            "{}: best arrangement (id {}), {}: R_S = {:.1} %",
+            robot.name,
+            best.id,
+            what,
+            100.0 * best.ratio
+        ),
+    )?;
+    let ws_png = a.out.join("best-workspace.png");
+    plot_workspace(
+        &st.best_robot,
+        &ws_png,
+        &format!("{}: best arrangement, {what}", robot.name),
+        &st.best_score,
+    )?;
+    let mut current_json = st.current.json();
+    current_json["id"] = json!(e.id_of(&robot.arrangement));
+    let mut doc = common_json(a, robot, e, ids, opts);
+    let o = doc.as_object_mut().expect("an object");
+    for (k, v) in [
+        ("examined", json!(res.examined)),
+        ("pruned", json!(res.pruned)),
+        ("point_tests", json!(res.point_tests)),
+        ("cancelled", json!(res.cancelled)),
+        ("seconds", json!(st.secs)),
+        (
+            "top",
+            json!(res
+                .top
+                .iter()
+                .map(|r| json!({"id": r.id, "n_s": r.feasible, "r_s": r.ratio, "cables": describe(e, r.id)}))
+                .collect::<Vec<_>>()),
+        ),
+        ("best", st.best_score.json()),
+        ("current", current_json),
+        ("best_margin_min", json!(st.best_score.margin_min)),
+    ] {
+        o.insert(k.to_string(), v);
+    }
     std::fs::write(a.out.join("results.json"), serde_json::to_string_pretty(&doc)?)?;
     if let Some(path) = &a.write_config {
         let note = vec![
             format!(
-                "Arrangement found by `cdpr arrange --set {} --grid {} --mode {}`:",
+                "Arrangement found by `cdpr arrange --set {} --grid {} --objective {}{}`:",
                 doc["set"].as_str().unwrap_or(""),
                 a.grid,
-                a.mode
+                a.objective.as_str(),
+                match opts.objective {
+                    Objective::Workspace => format!(" --mode {}", a.mode),
+                    Objective::Equilibrium { .. } => format!(" --max-tilt {}", a.max_tilt_deg()),
+                }
             ),
             format!(
                 "id {} of {}, N_S = {} of {} points, R_S = {:.2} %.",
@@ -162,7 +431,7 @@ pub fn run(a: ArrangeArgs) -> Result<()> {
                 100.0 * best.ratio
             ),
         ];
-        let out = cdpr_model::rewrite::rewrite_arrangement(&text, &best_robot, &note);
+        let out = cdpr_model::rewrite::rewrite_arrangement(text, &st.best_robot, &note);
         Robot::from_toml_str(&out, &path.display().to_string())
             .context("the rewritten config does not validate")?;
         std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))?;
@@ -179,8 +448,8 @@ pub fn run(a: ArrangeArgs) -> Result<()> {
         );
     }
     println!(
-        "{} arrangements ({:?} set), {} points each, {} mode: {:.1} s ({} examined, {} stopped early, {} point tests)",
-        e.len(), a.set, opts.grid.len(), a.mode, secs, res.examined, res.pruned, res.point_tests
+        "{} of {} arrangements ({:?} set), {} points each, {what}: {:.1} s ({} examined, {} stopped early, {} point tests)",
+        ids.len(), e.len(), a.set, opts.grid.len(), st.secs, res.examined, res.pruned, res.point_tests
     );
     println!("rank      id    N_S     R_S   cables (exit-anchor, cable 1..8)");
     for (k, r) in res.top.iter().enumerate() {
@@ -190,13 +459,11 @@ pub fn run(a: ArrangeArgs) -> Result<()> {
             r.id,
             r.feasible,
             100.0 * r.ratio,
-            describe(r.id).join(" ")
+            describe(e, r.id).join(" ")
         );
     }
-    println!(
-        "config's own arrangement: N_S = {current_ns}, R_S = {:.2} %",
-        100.0 * current_ns as f64 / opts.grid.len() as f64
-    );
+    println!("best arrangement:         {}", st.best_score.brief());
+    println!("config's own arrangement: {}", st.current.brief());
     println!(
         "wrote {}, {}, {}",
         a.out.join("results.json").display(),
@@ -209,7 +476,106 @@ pub fn run(a: ArrangeArgs) -> Result<()> {
     Ok(())
 }
 
-fn plot_arrangement(robot: &Robot, png: &std::path::Path, title: &str) -> Result<()> {
+/// `--plate-scale`: the study once per scale, on the scaled plate, against the config's
+/// own arrangement on that plate and on the unscaled one.
+fn run_scales(
+    a: &ArrangeArgs,
+    robot: &Robot,
+    e: &Enumeration,
+    ids: &[usize],
+    opts: &SearchOptions,
+    scales: &[f64],
+    cancel: &AtomicBool,
+) -> Result<()> {
+    let what = objective_label(a, opts);
+    let default = score(robot, opts);
+    let mut rows = Vec::new();
+    let mut human = Vec::new();
+    for &s in scales {
+        if cancel.load(Ordering::Relaxed) {
+            break;
+        }
+        let scaled = scaled_plate(robot, s)?;
+        let st = match study(&scaled, e, ids, opts, cancel, &format!("plate scale {s}")) {
+            // Ctrl-C before this scale found anything: report the scales done.
+            Err(_) if cancel.load(Ordering::Relaxed) => break,
+            r => r?,
+        };
+        let png = a.out.join(format!("best-arrangement-x{s}.png"));
+        plot_arrangement(
+            &st.best_robot,
+            &png,
+            &format!(
+                "{}: plate x{s}, best arrangement (id {}), {what}: R_S = {:.1} %",
+                robot.name,
+                st.best.id,
+                100.0 * st.best.ratio
+            ),
+        )?;
+        let radius = scaled
+            .anchor_candidates
+            .iter()
+            .map(|p| p.xy().norm())
+            .fold(0.0, f64::max);
+        let mut best_json = st.best_score.json();
+        best_json["id"] = json!(st.best.id);
+        best_json["cables"] = json!(describe(e, st.best.id));
+        rows.push(json!({
+            "scale": s,
+            "anchor_radius_max": radius,
+            "examined": st.res.examined,
+            "pruned": st.res.pruned,
+            "point_tests": st.res.point_tests,
+            "cancelled": st.res.cancelled,
+            "seconds": st.secs,
+            "best": best_json,
+            "top": st.res.top.iter().map(|r| json!({"id": r.id, "n_s": r.feasible, "r_s": r.ratio})).collect::<Vec<_>>(),
+            "current": st.current.json(),
+            "picture": png.display().to_string(),
+        }));
+        human.push((s, radius, st));
+    }
+    let mut doc = common_json(a, robot, e, ids, opts);
+    doc["default"] = {
+        let mut d = default.json();
+        d["id"] = json!(e.id_of(&robot.arrangement));
+        d
+    };
+    doc["scales"] = json!(rows);
+    std::fs::write(a.out.join("results.json"), serde_json::to_string_pretty(&doc)?)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+        return Ok(());
+    }
+    println!(
+        "{} of {} arrangements ({:?} set), {} points each, {what}",
+        ids.len(),
+        e.len(),
+        a.set,
+        opts.grid.len()
+    );
+    println!("default (config's arrangement, plate x1): {}", default.brief());
+    println!("scale  radius      id   best arrangement                                      config's arrangement on this plate     time");
+    for (s, radius, st) in &human {
+        println!(
+            "{:>5} {:>5.3} m {:>7}   {:<52}  {:<37} {:>6.1} s{}",
+            s,
+            radius,
+            st.best.id,
+            st.best_score.brief(),
+            st.current.brief(),
+            st.secs,
+            if st.res.cancelled { " (interrupted)" } else { "" }
+        );
+    }
+    for (s, _, st) in &human {
+        println!("  x{s}: {}", describe(e, st.best.id).join(" "));
+    }
+    println!("wrote {}", a.out.join("results.json").display());
+    Ok(())
+}
+
+fn plot_arrangement(robot: &Robot, png: &Path, title: &str) -> Result<()> {
     let cand: Vec<[f64; 3]> = robot.anchor_candidates.iter().map(|p| [p.x, p.y, p.z]).collect();
     let exits: Vec<[f64; 3]> = robot.exit_points.iter().map(|p| [p.x, p.y, p.z]).collect();
     let centre = (robot.workspace_min + robot.workspace_max) / 2.0;

@@ -34,7 +34,9 @@ pub struct ProcessArgs {
     /// Start (home) plate position x,y,z in metres. Default: the centre of the workspace box.
     #[arg(long, value_name = "X,Y,Z")]
     pub home: Option<String>,
-    /// Control law: `kinetostatic` (least-tilt equilibrium, compensated wheels) or `plain`.
+    /// Control law: `kinetostatic` (least-tilt equilibrium, compensated wheels), `task` (the
+    /// sphere is driven: commanded positions are the sphere centre's, the plate tilts under
+    /// it, the sphere's absolute orientation follows the command) or `plain`.
     #[arg(long, default_value = "kinetostatic")]
     pub controller: ControllerKind,
     /// iceoryx2 prefix (a private namespace, e.g. for tests). Default: $CDPR_ICEORYX_PREFIX,

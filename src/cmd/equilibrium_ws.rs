@@ -74,19 +74,7 @@ pub fn run(a: &WorkspaceArgs, robot: &Robot) -> Result<()> {
     }
     w.flush()?;
 
-    let tilts: Vec<f64> = pts
-        .iter()
-        .filter(|p| p.feasible)
-        .map(|p| p.tilt.to_degrees())
-        .collect();
-    let (tmin, tmax) = tilts
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
-            (a.min(t), b.max(t))
-        });
-    let mut sorted = tilts.clone();
-    sorted.sort_by(|a, b| a.total_cmp(b));
-    let median = sorted.get(sorted.len() / 2).copied();
+    let stats = tilt_stats(&pts);
     let balanced = pts.iter().filter(|p| p.balanced).count();
     let stable = pts.iter().filter(|p| p.stable).count();
     let doc = json!({
@@ -99,35 +87,23 @@ pub fn run(a: &WorkspaceArgs, robot: &Robot) -> Result<()> {
         "r_s": n_s as f64 / grid.len() as f64,
         "balanced": balanced,
         "stable": stable,
-        "tilt_deg_min": if tilts.is_empty() { json!(null) } else { json!(tmin) },
-        "tilt_deg_median": median,
-        "tilt_deg_max": if tilts.is_empty() { json!(null) } else { json!(tmax) },
+        "tilt_deg_min": stats.map(|s| s.min),
+        "tilt_deg_median": stats.map(|s| s.median),
+        "tilt_deg_max": stats.map(|s| s.max),
         "seconds": secs,
     });
     let js = a.out.join("summary.json");
     std::fs::write(&js, serde_json::to_string_pretty(&doc)?)
         .with_context(|| format!("writing {}", js.display()))?;
     let png = a.out.join("workspace.png");
-    let plot: Vec<cdpr_plot::WorkspacePoint> = pts
-        .iter()
-        .map(|p| cdpr_plot::WorkspacePoint {
-            p: [p.position.x, p.position.y, p.position.z],
-            feasible: p.feasible,
-            value: if p.feasible { p.tilt.to_degrees() } else { f64::NAN },
-        })
-        .collect();
-    let exits: Vec<[f64; 3]> = robot.exit_points.iter().map(|e| [e.x, e.y, e.z]).collect();
-    cdpr_plot::workspace_png(
+    plot(
+        robot,
         &png,
         &format!(
             "{}: equilibrium workspace (stable, in bounds, tilt <= {} deg)",
             robot.name, a.max_tilt
         ),
-        &plot,
-        robot.workspace_min.into(),
-        robot.workspace_max.into(),
-        &exits,
-        "least tilt theta_e (deg)",
+        &pts,
     )?;
 
     if a.json {
@@ -151,8 +127,11 @@ pub fn run(a: &WorkspaceArgs, robot: &Robot) -> Result<()> {
         a.max_tilt
     );
     println!("R_S = {:.2} %", 100.0 * n_s as f64 / grid.len() as f64);
-    if let Some(m) = median {
-        println!("least tilt over the workspace: {tmin:.2} .. {tmax:.2} deg, median {m:.2} deg");
+    if let Some(t) = stats {
+        println!(
+            "least tilt over the workspace: {:.2} .. {:.2} deg, median {:.2} deg",
+            t.min, t.max, t.median
+        );
     }
     println!(
         "took {secs:.2} s; wrote {}, {}, {}",
@@ -160,5 +139,51 @@ pub fn run(a: &WorkspaceArgs, robot: &Robot) -> Result<()> {
         js.display(),
         png.display()
     );
+    Ok(())
+}
+
+/// Least tilt (DEGREES) over the accepted points of an equilibrium workspace.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TiltStats {
+    pub min: f64,
+    pub median: f64,
+    pub max: f64,
+}
+
+/// `None` when no point is accepted.
+pub fn tilt_stats(pts: &[EquilibriumPoint]) -> Option<TiltStats> {
+    let mut t: Vec<f64> = pts
+        .iter()
+        .filter(|p| p.feasible)
+        .map(|p| p.tilt.to_degrees())
+        .collect();
+    t.sort_by(|a, b| a.total_cmp(b));
+    Some(TiltStats {
+        min: *t.first()?,
+        median: t[t.len() / 2],
+        max: *t.last()?,
+    })
+}
+
+/// The equilibrium-workspace picture, accepted points coloured by their least tilt.
+pub fn plot(robot: &Robot, png: &std::path::Path, title: &str, pts: &[EquilibriumPoint]) -> Result<()> {
+    let plot: Vec<cdpr_plot::WorkspacePoint> = pts
+        .iter()
+        .map(|p| cdpr_plot::WorkspacePoint {
+            p: [p.position.x, p.position.y, p.position.z],
+            feasible: p.feasible,
+            value: if p.feasible { p.tilt.to_degrees() } else { f64::NAN },
+        })
+        .collect();
+    let exits: Vec<[f64; 3]> = robot.exit_points.iter().map(|e| [e.x, e.y, e.z]).collect();
+    cdpr_plot::workspace_png(
+        png,
+        title,
+        &plot,
+        robot.workspace_min.into(),
+        robot.workspace_max.into(),
+        &exits,
+        "least tilt theta_e (deg)",
+    )?;
     Ok(())
 }

@@ -13,8 +13,12 @@ pub struct ExportArgs {
 }
 
 pub fn run(a: ExportArgs) -> Result<()> {
-    let buf = std::fs::read(&a.file).with_context(|| format!("reading {}", a.file.display()))?;
-    let files = cdpr_record::export::export_csv(&buf, &a.csv)?;
+    let rec = cdpr_record::reader::Recording::open(&a.file)
+        .with_context(|| format!("reading {}", a.file.display()))?;
+    if let Some(n) = rec.note() {
+        eprintln!("cdpr export: {n}; exporting up to there");
+    }
+    let files = cdpr_record::export::export_csv(&rec, &a.csv)?;
     for f in &files {
         println!(
             "{}: {} rows, {} columns -> {}",

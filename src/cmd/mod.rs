@@ -9,6 +9,7 @@ pub mod export;
 pub mod fmt;
 pub mod info;
 pub mod play;
+pub mod player;
 pub mod pose;
 pub mod progress;
 pub mod record;

@@ -3,13 +3,19 @@
 //! Stops on SIGINT/SIGTERM or after `--duration`, then prints what it recorded: counts,
 //! rates, largest gaps and sequence drops per stream (to stderr; `--json` prints the
 //! statistics as JSON on stdout).
+//!
+//! `--remote [EP]` records from a robot's bridge over Zenoh instead (see
+//! `cdpr_record::remote` for what is and is not available there).
 
-use crate::args::ConfigArg;
+use crate::args::{ConfigArg, ZenohArgs};
 use anyhow::{Context, Result};
 use cdpr_msgs::{ServiceNames, Stream};
+use cdpr_record::remote::{record_remote, RemoteOptions};
 use cdpr_record::{record, RecordOptions, SessionInfo, WriterOptions};
 use cdpr_rt::msgs as cdpr_msgs;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use super::core::PREFIX_ENV;
@@ -53,6 +59,13 @@ pub struct RecordArgs {
     /// Print the recorder's statistics as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Record from a robot's bridge over Zenoh instead of iceoryx2, from ENDPOINT (default
+    /// tcp/127.0.0.1:7447), or as `--zenoh-config` / `-e` say. Telemetry is the bridge's
+    /// decimated `state`; setpoints and feedback are not available remotely.
+    #[arg(long, value_name = "ENDPOINT", num_args = 0..=1, default_missing_value = cdpr_zenoh::DEFAULT_ENDPOINT)]
+    pub remote: Option<String>,
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
 }
 
 pub fn parse_topics(list: &str) -> Result<Vec<Stream>> {
@@ -97,28 +110,95 @@ pub fn run(a: RecordArgs) -> Result<()> {
         a.foxglove_hz.is_finite() && a.foxglove_hz >= 0.0,
         "--foxglove-hz must be >= 0"
     );
+    let session = SessionInfo {
+        software_version: env!("CARGO_PKG_VERSION").to_string(),
+        robot: name.clone(),
+        config_path: a
+            .config
+            .config
+            .as_ref()
+            .map_or("(embedded default)".to_string(), |p| p.display().to_string()),
+        config_toml: toml,
+        start_time_ns: start,
+    };
+    let writer = WriterOptions {
+        foxglove_hz: a.foxglove_hz,
+        ..WriterOptions::default()
+    };
+    let remote = a.remote.is_some() || a.zenoh.zenoh_config.is_some() || !a.zenoh.connect.is_empty();
+    let summary = if remote {
+        let mut z = a.zenoh.clone();
+        if let Some(ep) = &a.remote {
+            z.connect.push(ep.clone());
+        }
+        let endpoint = if z.connect.is_empty() {
+            z.zenoh_config
+                .as_ref()
+                .map_or(cdpr_zenoh::DEFAULT_ENDPOINT.to_string(), |p| {
+                    p.display().to_string()
+                })
+        } else {
+            z.connect.join(",")
+        };
+        let streams = parse_topics(&a.topics)?;
+        anyhow::ensure!(
+            streams
+                .iter()
+                .any(|s| cdpr_record::remote::REMOTE_STREAMS.contains(s)),
+            "--topics: with --remote only command, telemetry and event are available \
+             (setpoints and feedback never leave the robot's host)"
+        );
+        let stop = Arc::new(AtomicBool::new(false));
+        let s = stop.clone();
+        ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
+            .context("installing the SIGINT/SIGTERM handler")?;
+        let opts = RemoteOptions {
+            out: out.clone(),
+            zenoh: z.build(cdpr_zenoh::Role::Client)?,
+            endpoint: endpoint.clone(),
+            robot,
+            session,
+            streams,
+            duration: a.duration.map(Duration::from_secs_f64),
+            writer,
+            chunk_period: Duration::from_secs_f64(a.chunk_period),
+            stop,
+        };
+        record_remote(&opts, |streams| {
+            let names: Vec<&str> = streams.iter().map(|s| s.suffix()).collect();
+            eprintln!(
+                "cdpr record: recording {name} from {endpoint} (zenoh: {}; setpoint and feedback are not available remotely) into {}",
+                names.join(","),
+                out.display()
+            );
+        })
+        .with_context(|| format!("recording into {}", out.display()))?
+    } else {
+        record_local(&a, names, ipc, robot, session, writer, &out, &name)?
+    };
+    report(&summary, &out, a.json)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn record_local(
+    a: &RecordArgs,
+    names: ServiceNames,
+    ipc: cdpr_rt::ipc::Config,
+    robot: cdpr_model::Robot,
+    session: SessionInfo,
+    writer: WriterOptions,
+    out: &std::path::Path,
+    name: &str,
+) -> Result<cdpr_record::RecordSummary> {
     let opts = RecordOptions {
-        out: out.clone(),
+        out: out.to_path_buf(),
         names,
         ipc,
         robot,
-        session: SessionInfo {
-            software_version: env!("CARGO_PKG_VERSION").to_string(),
-            robot: name.clone(),
-            config_path: a
-                .config
-                .config
-                .as_ref()
-                .map_or("(embedded default)".to_string(), |p| p.display().to_string()),
-            config_toml: toml,
-            start_time_ns: start,
-        },
+        session,
         streams: parse_topics(&a.topics)?,
         duration: a.duration.map(Duration::from_secs_f64),
-        writer: WriterOptions {
-            foxglove_hz: a.foxglove_hz,
-            ..WriterOptions::default()
-        },
+        writer,
         chunk_period: Duration::from_secs_f64(a.chunk_period),
         cycle: Duration::from_micros(250),
         rt: a.rt.then_some(cdpr_rt::rt::RtRequest {
@@ -126,10 +206,13 @@ pub fn run(a: RecordArgs) -> Result<()> {
             cpu: None,
         }),
     };
-    let summary = record(&opts, || {
+    record(&opts, || {
         eprintln!("cdpr record: recording {name} into {}", out.display());
     })
-    .with_context(|| format!("recording into {}", out.display()))?;
+    .with_context(|| format!("recording into {}", out.display()))
+}
+
+fn report(summary: &cdpr_record::RecordSummary, out: &std::path::Path, json: bool) -> Result<()> {
     let st = &summary.stats;
     eprintln!(
         "cdpr record: stopped ({}) after {:.1} s: {} bytes written to {}",
@@ -166,7 +249,7 @@ pub fn run(a: RecordArgs) -> Result<()> {
         st.max_backlog,
         st.max_drain_interval_ns as f64 * 1e-6
     );
-    if a.json {
+    if json {
         println!("{}", serde_json::to_string_pretty(st)?);
     }
     Ok(())

@@ -48,20 +48,29 @@ pub struct ReplayArgs {
 }
 
 pub fn run(a: ReplayArgs) -> Result<()> {
-    let buf = std::fs::read(&a.file).with_context(|| format!("reading {}", a.file.display()))?;
+    let rec = cdpr_record::reader::Recording::open(&a.file)
+        .with_context(|| format!("reading {}", a.file.display()))?;
     let (robot, config_source) = match &a.config {
         Some(p) => (Robot::load(p)?, p.display().to_string()),
         None => {
-            let text = cdpr_record::info::config_attachment(&buf)
+            let text = rec
+                .config_toml()
                 .context("the recording has no robot.toml attachment: give --config")?;
             (
-                Robot::from_toml_str(&text, "robot.toml (attached)")?,
+                Robot::from_toml_str(text, "robot.toml (attached)")?,
                 "robot.toml (attached)".to_string(),
             )
         }
     };
-    let rec = load(&buf)?;
-    let (plans, plan_report) = plan(&rec);
+    if rec.metadata().contains_key(cdpr_record::remote::METADATA_REMOTE) {
+        anyhow::bail!(
+            "{} was recorded remotely (cdpr record --remote): it has no setpoints or feedback, \
+             which replay needs",
+            a.file.display()
+        );
+    }
+    let recorded = load(&rec)?;
+    let (plans, plan_report) = plan(&recorded);
     anyhow::ensure!(
         !plans.is_empty(),
         "the recording has no telemetry: nothing to replay"

@@ -19,10 +19,11 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "FILE")]
     pub trajectory: PathBuf,
     /// `plain`: inverse kinematics at R = I (the paper's prototype); `kinetostatic`: the
-    /// least-tilt equilibrium with plate-rotation compensation.
+    /// least-tilt equilibrium with plate-rotation compensation; `task`: the sphere centre
+    /// and the sphere's absolute orientation are the commands (end-effector exact).
     #[arg(long, default_value = "plain")]
     pub controller: ControllerKind,
-    /// Folder for signals.csv, summary.json, sphere_rates.png and plate.png.
+    /// Folder for signals.csv, summary.json, sphere_rates.png, plate.png and sphere.png.
     #[arg(long, value_name = "DIR", default_value = "out/simulate")]
     pub out: PathBuf,
     /// Seed of the noise (default: the config's [sim] seed).
@@ -75,6 +76,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     write_csv(&csv, &rows)?;
     let rates_png = a.out.join("sphere_rates.png");
     let plate_png = a.out.join("plate.png");
+    let sphere_png = a.out.join("sphere.png");
     let title = format!(
         "{} on {}, {} controller",
         file_name(&a.trajectory),
@@ -83,8 +85,9 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     );
     plot_rates(&rates_png, &title, &rows, &summary)?;
     plot_plate(&plate_png, &title, &rows, &summary)?;
+    plot_sphere(&sphere_png, &title, &rows, &summary)?;
     let seed = a.seed.unwrap_or(robot.sim.seed);
-    let files = [&csv, &rates_png, &plate_png];
+    let files = [&csv, &rates_png, &plate_png, &sphere_png];
     let doc = summary_json(&a, &robot.name, &tr, &summary, seed, wall, &files);
     let js = a.out.join("summary.json");
     std::fs::write(&js, serde_json::to_string_pretty(&doc)?)
@@ -95,11 +98,12 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     } else {
         print!("{}", human(&a, &robot.name, &summary, wall));
         println!(
-            "wrote {}, {}, {}, {}",
+            "wrote {}, {}, {}, {}, {}",
             csv.display(),
             js.display(),
             rates_png.display(),
-            plate_png.display()
+            plate_png.display(),
+            sphere_png.display()
         );
     }
     Ok(())
@@ -144,6 +148,10 @@ fn summary_json(
         "ticks": s.ticks,
         "rate_error_max_deg_s": deg3(&s.rate_error_max),
         "rate_error_rms_deg_s": deg3(&s.rate_error_rms),
+        "center_error_max_mm": s.center_error_max * 1e3,
+        "center_error_rms_mm": s.center_error_rms * 1e3,
+        "orientation_error_max_deg": s.orientation_error_max.to_degrees(),
+        "orientation_error_rms_deg": s.orientation_error_rms.to_degrees(),
         "theta_e_max_deg": s.theta_e_max.to_degrees(),
         "theta_e_cmd_max_deg": s.theta_e_cmd_max.to_degrees(),
         "tension_margin_min": s.tension_margin_min,
@@ -184,6 +192,18 @@ fn human(a: &SimulateArgs, robot: &str, s: &SimSummary, wall: f64) -> String {
     o += &format!(
         "{:<34}{:>10.3}{:>10.3}{:>10.3}\n",
         "  RMS", rms[0], rms[1], rms[2]
+    );
+    o += &format!(
+        "{:<34}{:>10.3} mm max, {:.3} mm RMS\n",
+        "sphere-centre error",
+        s.center_error_max * 1e3,
+        s.center_error_rms * 1e3
+    );
+    o += &format!(
+        "{:<34}{:>10.3} deg max, {:.3} deg RMS\n",
+        "sphere orientation error",
+        s.orientation_error_max.to_degrees(),
+        s.orientation_error_rms.to_degrees()
     );
     o += &format!(
         "{:<34}{:>10.3} deg (commanded {:.3} deg)\n",
@@ -341,6 +361,42 @@ fn plot_plate(path: &Path, title: &str, rows: &[[f64; N_COLUMNS]], s: &SimSummar
     let full = format!(
         "{title}: parasitic inclination (max {:.2} deg) and plate position",
         s.theta_e_max.to_degrees()
+    );
+    cdpr_plot::time_series_png(path, &full, "t (s)", &panels)?;
+    Ok(())
+}
+
+/// The end-effector's errors: the sphere centre against `p_des + R_ref c_s` (per axis, mm)
+/// and the angle of the sphere's orientation to the target (deg).
+fn plot_sphere(path: &Path, title: &str, rows: &[[f64; N_COLUMNS]], s: &SimSummary) -> Result<()> {
+    let t = column(rows, "t", 1.0);
+    let e: Vec<Vec<f64>> = ["x", "y", "z"]
+        .iter()
+        .map(|a| column(rows, &format!("center_error_{a}"), 1e3))
+        .collect();
+    let o = column(rows, "orientation_error", 1f64.to_degrees());
+    let panels: Vec<(&str, Vec<Series>)> = vec![
+        (
+            "sphere-centre error (mm)",
+            ["x0", "y0", "z0"]
+                .iter()
+                .zip(&e)
+                .map(|(label, y)| Series { label, x: &t, y })
+                .collect(),
+        ),
+        (
+            "sphere orientation error (deg)",
+            vec![Series {
+                label: "angle to target",
+                x: &t,
+                y: &o,
+            }],
+        ),
+    ];
+    let full = format!(
+        "{title}: end-effector error, centre max {:.3} mm, orientation max {:.3} deg",
+        s.center_error_max * 1e3,
+        s.orientation_error_max.to_degrees()
     );
     cdpr_plot::time_series_png(path, &full, "t (s)", &panels)?;
     Ok(())

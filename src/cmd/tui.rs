@@ -10,7 +10,7 @@ use cdpr_rt::msgs::ServiceNames;
 use cdpr_tui::remote::{ControlFeed, Link};
 use cdpr_tui::{AppState, DataSource, IceoryxSource, Mode, NullSink, RunOptions, SourceError, Update};
 use cdpr_zenoh::{Client, Role};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 #[derive(clap::Args, Debug)]
@@ -102,7 +102,7 @@ pub fn run_local(
 }
 
 /// The UI over Zenoh only: geometry from the bridge's `config` queryable.
-fn run_remote(zenoh: &ZenohArgs, robot: &str, operator: Option<&str>) -> Result<()> {
+fn run_remote(zenoh: &ZenohArgs, robot: &str, operator: Option<&str>, stop: Arc<AtomicBool>) -> Result<()> {
     let client = Client::connect(zenoh.build(Role::Client)?, robot, operator)?;
     let config = client
         .config()
@@ -117,7 +117,6 @@ fn run_remote(zenoh: &ZenohArgs, robot: &str, operator: Option<&str>) -> Result<
     let mut source = source.expect("a link with data has a source");
     let state = AppState::new(&model, mode);
     let title = format!("cdpr — {robot} (remote)");
-    let stop = Arc::new(AtomicBool::new(false));
     match mode {
         Mode::Console => {
             let mut sink = sink;
@@ -130,7 +129,26 @@ fn run_remote(zenoh: &ZenohArgs, robot: &str, operator: Option<&str>) -> Result<
 
 /// `cdpr teleop keys`: the console over Zenoh.
 pub fn run_remote_console(zenoh: &ZenohArgs, robot: &str, operator: &str) -> Result<()> {
-    run_remote(zenoh, robot, Some(operator))
+    run_remote(zenoh, robot, Some(operator), stop_on_signals()?)
+}
+
+/// SIGTERM or SIGHUP (the window closed, the SSH link dropped) stop the UI. On a hung-up
+/// terminal crossterm's event poll can spin without ever returning to look at the flag, so
+/// 2 s after the signal a watchdog ends the process if the UI has not ended it first (a
+/// standalone UI has no children to stop; `cdpr up` has its own watchdog for those).
+fn stop_on_signals() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    ctrlc::set_handler(move || s.store(true, Ordering::SeqCst)).context("installing the signal handler")?;
+    let s = stop.clone();
+    std::thread::spawn(move || {
+        while !s.load(Ordering::SeqCst) {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        std::thread::sleep(std::time::Duration::from_secs(2));
+        std::process::exit(0);
+    });
+    Ok(stop)
 }
 
 pub fn run(a: TuiArgs) -> Result<()> {
@@ -142,7 +160,7 @@ pub fn run(a: TuiArgs) -> Result<()> {
             z.connect.push(ep.clone());
         }
         let name = a.robot.clone().unwrap_or_else(|| Robot::default_robot().name);
-        return run_remote(&z, &name, operator);
+        return run_remote(&z, &name, operator, stop_on_signals()?);
     }
     let robot = a.config.load()?;
     let name = a.robot.clone().unwrap_or_else(|| robot.name.clone());
@@ -159,6 +177,6 @@ pub fn run(a: TuiArgs) -> Result<()> {
         &prefix,
         zenoh.as_ref(),
         &a.operator,
-        Arc::new(AtomicBool::new(false)),
+        stop_on_signals()?,
     )
 }

@@ -31,6 +31,10 @@ pub struct UpArgs {
     /// Core loop rate.
     #[arg(long, value_name = "HZ", default_value_t = 1000.0)]
     pub rate: f64,
+    /// The core's control law: `kinetostatic`, `task` (the operator drives the sphere
+    /// centre and the sphere's absolute orientation) or `plain`.
+    #[arg(long, default_value = "kinetostatic")]
+    pub controller: cdpr_model::control::ControllerKind,
     /// iceoryx2 prefix (isolates parallel systems on one machine).
     #[arg(long, value_name = "PREFIX")]
     pub iceoryx_prefix: Option<String>,
@@ -71,6 +75,7 @@ impl System {
             Some(z) => bridge.extend(["--zenoh-config".into(), z.display().to_string()]),
             None => bridge.extend(["--listen".into(), a.listen.clone()]),
         }
+        let controller = a.controller.as_str().to_string();
         let mut plan: Vec<(&'static str, Vec<String>)> = Vec::new();
         // The recorder first, so that it sees the core's first tick (`cdpr replay` needs
         // the whole session to reproduce it bit for bit).
@@ -81,8 +86,26 @@ impl System {
             ));
         }
         plan.extend([
-            ("core", vec!["core".into(), "--rate".into(), rate.clone()]),
-            ("sim", vec!["sim".into(), "--rate".into(), rate]),
+            (
+                "core",
+                vec![
+                    "core".into(),
+                    "--rate".into(),
+                    rate.clone(),
+                    "--controller".into(),
+                    controller.clone(),
+                ],
+            ),
+            (
+                "sim",
+                vec![
+                    "sim".into(),
+                    "--rate".into(),
+                    rate,
+                    "--controller".into(),
+                    controller,
+                ],
+            ),
             ("bridge", bridge),
         ]);
         let mut sys = System {

@@ -26,12 +26,14 @@
 
 mod codes;
 mod error;
+mod player;
 mod reply;
 mod request;
 mod schema;
 mod wire;
 
 pub use error::{decode, encode, reason_for, DecodeError, DecodeErrorKind, MAX_PAYLOAD_BYTES};
+pub use player::{PlayerAction, PlayerOp, PlayerReply, PlayerRequest};
 pub use reply::{
     BridgeCounters, ConfigReply, ControlAction, ControlReply, ControlRequest, ErrorReply, PoseCheckReply,
     PoseCheckRequest, StatusReply,

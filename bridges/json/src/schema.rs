@@ -53,6 +53,8 @@ pub fn schemas() -> Vec<SchemaFile> {
         file::<StatusReply>("StatusReply"),
         file::<ConfigReply>("ConfigReply"),
         file::<ErrorReply>("ErrorReply"),
+        file::<PlayerRequest>("PlayerRequest"),
+        file::<PlayerReply>("PlayerReply"),
     ]
 }
 

@@ -3,14 +3,17 @@
 //! `a.b`, arrays as `name_0 .. name_n`, `null` and absent values as empty cells, booleans as
 //! `true`/`false`. Columns are the union over the channel's messages, in first-seen order.
 //! The Foxglove channels (derived from telemetry) are not exported.
+//!
+//! Two streamed passes over the file ([`crate::reader`]), so memory stays bounded whatever
+//! its length: the first finds each channel's columns, the second writes the rows.
 
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use mcap::read::Options;
 use serde_json::Value;
 
+use crate::reader::{Msg, Recording};
 use crate::RecordError;
 
 /// Flattens `v` into `(column, cell)` pairs under `prefix`.
@@ -60,11 +63,12 @@ fn null_keys(v: &Value) -> Vec<String> {
         .unwrap_or_default()
 }
 
+#[derive(Default)]
 struct Table {
     columns: Vec<String>,
     index: BTreeMap<String, usize>,
     nulls: Vec<String>,
-    rows: Vec<Vec<(usize, String)>>,
+    rows: usize,
 }
 
 /// One written file.
@@ -76,51 +80,49 @@ pub struct Exported {
     pub columns: usize,
 }
 
-/// Exports every cdpr channel of the file `buf` into `dir`.
-pub fn export_csv(buf: &[u8], dir: &Path) -> Result<Vec<Exported>, RecordError> {
-    std::fs::create_dir_all(dir).map_err(|e| RecordError::Io(dir.display().to_string(), e))?;
-    let mut tables: BTreeMap<String, Table> = BTreeMap::new();
-    for m in mcap::MessageStream::new_with_options(buf, Options::IgnoreEndMagic.into())? {
-        let Ok(m) = m else { break };
+/// A message, its JSON and its cells.
+type Row = (Msg, Value, Vec<(String, String)>);
+
+/// The exported messages of `rec`, decoded to JSON, with their cells.
+fn rows(rec: &Recording) -> Result<impl Iterator<Item = Row>, RecordError> {
+    Ok(rec.messages(None, &[])?.map_while(Result::ok).filter_map(|m| {
         let schema = m.channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("");
         if schema.starts_with("foxglove.") || m.channel.message_encoding != "json" {
-            continue;
+            return None;
         }
-        let Ok(v) = serde_json::from_slice::<Value>(&m.data) else {
-            continue;
-        };
-        let t = tables.entry(m.channel.topic.clone()).or_insert_with(|| Table {
-            columns: vec!["log_time_ns".into(), "publish_time_ns".into()],
-            index: BTreeMap::new(),
-            nulls: Vec::new(),
-            rows: Vec::new(),
-        });
+        let v = serde_json::from_slice::<Value>(&m.data).ok()?;
         let mut cells = vec![("log_time_ns".to_string(), m.log_time.to_string())];
         cells.push(("publish_time_ns".to_string(), m.publish_time.to_string()));
         flatten("", &v, &mut cells);
+        Some((m, v, cells))
+    }))
+}
+
+/// Exports every cdpr channel of `rec` into `dir`.
+pub fn export_csv(rec: &Recording, dir: &Path) -> Result<Vec<Exported>, RecordError> {
+    std::fs::create_dir_all(dir).map_err(|e| RecordError::Io(dir.display().to_string(), e))?;
+    let mut tables: BTreeMap<String, Table> = BTreeMap::new();
+    for (m, v, cells) in rows(rec)? {
+        let t = tables.entry(m.channel.topic.clone()).or_insert_with(|| Table {
+            columns: vec!["log_time_ns".into(), "publish_time_ns".into()],
+            ..Table::default()
+        });
         for k in null_keys(&v) {
             if !t.nulls.contains(&k) {
                 t.nulls.push(k);
             }
         }
-        let mut row = Vec::with_capacity(cells.len());
-        for (k, c) in cells {
-            let i = match t.index.get(&k) {
-                Some(i) => *i,
-                None if k == "log_time_ns" => 0,
-                None if k == "publish_time_ns" => 1,
-                None => {
-                    t.columns.push(k.clone());
-                    t.index.insert(k, t.columns.len() - 1);
-                    t.columns.len() - 1
-                }
-            };
-            row.push((i, c));
+        for (k, _) in cells.into_iter().skip(2) {
+            if !t.index.contains_key(&k) {
+                t.columns.push(k.clone());
+                t.index.insert(k, t.columns.len() - 1);
+            }
         }
-        t.rows.push(row);
+        t.rows += 1;
     }
+    let mut writers = BTreeMap::new();
     let mut out = Vec::new();
-    for (topic, mut t) in tables {
+    for (topic, t) in tables.iter_mut() {
         for k in &t.nulls {
             let prefix = format!("{k}_");
             let dotted = format!("{k}.");
@@ -136,24 +138,39 @@ pub fn export_csv(buf: &[u8], dir: &Path) -> Result<Vec<Exported>, RecordError> 
         let path = dir.join(format!("{name}.csv"));
         let f = std::fs::File::create(&path).map_err(|e| RecordError::Io(path.display().to_string(), e))?;
         let mut w = std::io::BufWriter::new(f);
-        let wr = |e| RecordError::Io(path.display().to_string(), e);
         let header: Vec<String> = t.columns.iter().map(|c| cell(c)).collect();
-        writeln!(w, "{}", header.join(",")).map_err(wr)?;
-        let mut line = vec![String::new(); t.columns.len()];
-        for row in &t.rows {
-            line.iter_mut().for_each(String::clear);
-            for (i, c) in row {
-                line[*i] = cell(c);
-            }
-            writeln!(w, "{}", line.join(",")).map_err(wr)?;
-        }
-        w.flush().map_err(wr)?;
+        writeln!(w, "{}", header.join(",")).map_err(|e| RecordError::Io(path.display().to_string(), e))?;
         out.push(Exported {
-            topic,
+            topic: topic.clone(),
             path: path.clone(),
-            rows: t.rows.len(),
+            rows: t.rows,
             columns: t.columns.len(),
         });
+        writers.insert(topic.clone(), (w, path, vec![String::new(); t.columns.len()]));
+    }
+    for (m, _, cells) in rows(rec)? {
+        let (Some(t), Some((w, path, line))) =
+            (tables.get(&m.channel.topic), writers.get_mut(&m.channel.topic))
+        else {
+            continue;
+        };
+        line.iter_mut().for_each(String::clear);
+        for (k, c) in cells {
+            let i = match k.as_str() {
+                "log_time_ns" => 0,
+                "publish_time_ns" => 1,
+                _ => match t.index.get(&k) {
+                    Some(i) => *i,
+                    None => continue,
+                },
+            };
+            line[i] = cell(&c);
+        }
+        writeln!(w, "{}", line.join(",")).map_err(|e| RecordError::Io(path.display().to_string(), e))?;
+    }
+    for (_, (mut w, path, _)) in writers {
+        w.flush()
+            .map_err(|e| RecordError::Io(path.display().to_string(), e))?;
     }
     Ok(out)
 }

@@ -4,20 +4,20 @@
 //! statistics give counts and times, the recorder's `cdpr-recorder-stats` metadata (found
 //! through the metadata index) gives the gaps and sequence drops it measured live. That
 //! reads a few kilobytes whatever the file's size. A file without a summary (the recorder
-//! was killed) is scanned linearly instead, stopping at the first damaged or cut record,
-//! and the result says so; `force_scan` scans a finished file too.
+//! was killed) is scanned instead, streamed through [`crate::reader`] up to its last whole
+//! chunk, and the result says so; `force_scan` scans a finished file too (every message
+//! read from the file, in file order).
 
 use std::collections::BTreeMap;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use cdpr_msgs::Stream;
-use mcap::read::Options;
 use mcap::records::Record;
 use serde::Serialize;
 
 use crate::topics::stream_of_topic;
-use crate::writer::{RecorderStats, CONFIG_ATTACHMENT, METADATA_STATS};
+use crate::writer::{RecorderStats, METADATA_STATS};
 use crate::RecordError;
 
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
@@ -115,9 +115,10 @@ pub fn info(path: &Path, force_scan: bool) -> Result<FileInfo, RecordError> {
         Some(s) if !force_scan => from_summary(path, &mut f, len, s),
         _ => {
             drop(f);
-            let buf = std::fs::read(path).map_err(|e| io(path, e))?;
-            let mut i = scan(&buf)?;
+            let rec = crate::reader::Recording::open_for_scan(path)?;
+            let mut i = scan(&rec)?;
             i.path = path.display().to_string();
+            i.bytes = len;
             i.complete = start.is_some();
             Ok(i)
         }
@@ -227,30 +228,17 @@ struct Acc {
     restarts: u64,
 }
 
-/// Scans `buf` (a whole file, possibly cut short) record by record.
-pub fn scan(buf: &[u8]) -> Result<FileInfo, RecordError> {
-    let mut metadata = BTreeMap::new();
-    let mut attachments = Vec::new();
-    let mut chunks = 0u32;
-    let mut note = None;
-    for r in mcap::read::LinearReader::new_with_options(buf, Options::IgnoreEndMagic.into())? {
-        match r {
-            Ok(Record::Metadata(m)) => {
-                metadata.insert(m.name, m.metadata);
-            }
-            Ok(Record::Attachment { header, .. }) => attachments.push(header.name),
-            Ok(Record::Chunk { .. }) => chunks += 1,
-            Ok(_) => {}
-            Err(e) => {
-                note = Some(format!("records end early ({e}): the file was cut short"));
-                break;
-            }
-        }
-    }
+/// Scans every message of `rec` (streamed chunk by chunk: a cut-short file up to its last
+/// whole chunk), counting, timing and checking sequences itself.
+pub fn scan(rec: &crate::reader::Recording) -> Result<FileInfo, RecordError> {
+    let metadata = rec.metadata().clone();
+    let attachments = rec.attachments().to_vec();
+    let chunks = rec.summary().chunk_indexes.len() as u32;
+    let mut note = rec.note().map(str::to_string);
     let mut acc: BTreeMap<u16, Acc> = BTreeMap::new();
     let mut total = 0u64;
     let (mut start, mut end) = (u64::MAX, 0u64);
-    for m in mcap::MessageStream::new_with_options(buf, Options::IgnoreEndMagic.into())? {
+    for m in rec.messages(None, &[])? {
         let m = match m {
             Ok(m) => m,
             Err(e) => {
@@ -311,7 +299,7 @@ pub fn scan(buf: &[u8]) -> Result<FileInfo, RecordError> {
     let recorder_stats = recorder_stats(&metadata);
     Ok(FileInfo {
         path: String::new(),
-        bytes: buf.len() as u64,
+        bytes: 0,
         method: ReadMethod::LinearScan,
         complete: false,
         note,
@@ -329,20 +317,6 @@ pub fn scan(buf: &[u8]) -> Result<FileInfo, RecordError> {
         attachments,
         recorder_stats,
     })
-}
-
-/// The robot config attached to a recording, if any (linear read of the file's records).
-pub fn config_attachment(buf: &[u8]) -> Option<String> {
-    for r in mcap::read::LinearReader::new_with_options(buf, Options::IgnoreEndMagic.into()).ok()? {
-        match r {
-            Ok(Record::Attachment { header, data, .. }) if header.name == CONFIG_ATTACHMENT => {
-                return String::from_utf8(data.into_owned()).ok()
-            }
-            Ok(_) => {}
-            Err(_) => return None,
-        }
-    }
-    None
 }
 
 /// A human summary of `i`.
@@ -371,6 +345,17 @@ pub fn render(i: &FileInfo) -> String {
             g("config_path"),
             g("start_time_unix_s")
         );
+    }
+    if let Some(md) = i.metadata.get(crate::remote::METADATA_REMOTE) {
+        let g = |k: &str| md.get(k).cloned().unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "remote:    recorded from {} ({}); not available remotely, channels empty: {}",
+            g("source"),
+            g("streams_recorded"),
+            g("streams_unavailable")
+        );
+        let _ = writeln!(s, "           telemetry: {}", g("telemetry"));
     }
     let _ = writeln!(
         s,
@@ -402,19 +387,4 @@ pub fn render(i: &FileInfo) -> String {
         );
     }
     s
-}
-
-/// The `cdpr` session metadata of a file (linear read of the records outside chunks).
-pub fn scan_metadata(buf: &[u8]) -> BTreeMap<String, String> {
-    let Ok(reader) = mcap::read::LinearReader::new_with_options(buf, Options::IgnoreEndMagic.into()) else {
-        return BTreeMap::new();
-    };
-    for r in reader {
-        match r {
-            Ok(Record::Metadata(m)) if m.name == crate::writer::METADATA_SESSION => return m.metadata,
-            Ok(_) => {}
-            Err(_) => break,
-        }
-    }
-    BTreeMap::new()
 }

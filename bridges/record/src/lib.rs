@@ -7,10 +7,14 @@
 //!   schema encoding `jsonschema`, the schemas of `cdpr_json::schemas()`), plus Foxglove
 //!   frames and a cable scene at 50 Hz, the robot config as an attachment and session
 //!   metadata. Chunked, zstd, chunks closed every second.
+//! - [`remote`]: the same layout from what a robot's bridge publishes on Zenoh (no
+//!   setpoints or feedback: they never leave the robot's host).
 //! - [`info`]: what a file holds, from its summary (fast) or by a linear scan (a file whose
 //!   recorder was killed has no summary).
 //! - [`export`]: one CSV per channel, JSON flattened.
-//! - [`play`]: telemetry and events back onto iceoryx2 with the `PLAYBACK` flag.
+//! - [`play`]: telemetry and events back onto iceoryx2 (or, [`zplay`], Zenoh, with a
+//!   control queryable) with the `PLAYBACK` flag.
+//! - [`reader`]: the streaming reader play, export and replay use (one chunk in memory).
 //! - [`replay`]: the recorded commands and feedback through [`cdpr_rt::CoreTick::step`]
 //!   again, tick by tick on the recorded clock, compared with the recorded setpoints.
 
@@ -19,10 +23,13 @@ pub mod foxglove;
 pub mod info;
 pub mod play;
 pub mod ports;
+pub mod reader;
 pub mod record;
+pub mod remote;
 pub mod replay;
 pub mod topics;
 pub mod writer;
+pub mod zplay;
 
 pub use info::{info, FileInfo, ReadMethod};
 pub use ports::{PortError, Sample};

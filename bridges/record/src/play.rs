@@ -1,4 +1,4 @@
-//! `cdpr play`: recorded telemetry and events back onto the iceoryx2 services.
+//! `cdpr play`: recorded telemetry and events back out, onto iceoryx2 or Zenoh.
 //!
 //! Only telemetry and events are published (never setpoints, feedback or commands: a
 //! recording must not move a robot). Every telemetry sample gets `Telemetry::PLAYBACK`
@@ -9,21 +9,31 @@
 //! recorded; with `looped`, each pass starts the sequences again (a subscriber sees a
 //! restart).
 //!
+//! Where samples go is a [`PlaySink`]: [`IceoryxSink`] (the services of `cdpr core`) or
+//! `crate::zplay::ZenohSink` (the keys of `cdpr bridge`). Samples come from the file
+//! through a [`Cursor`] over [`crate::reader::Recording`]: streamed chunk by chunk, a seek
+//! re-opens the stream at the new log time, so memory does not grow with the file.
+//!
 //! ## Control
-//! [`play_controlled`] also takes an optional `Receiver<PlayerCommand>`, polled (never
-//! blocking) before every sample and every wait slice: pause/resume, rate changes (the
-//! timing is rescaled from the current position) and relative seeks (clamped to the
-//! recording). A disconnected channel, or [`PlayerCommand::Stop`], ends the play. The
-//! position arithmetic is [`PlayClock`], pure and tested without iceoryx2.
+//! [`play_controlled`] also takes an optional `Receiver<Control>`, polled (never blocking)
+//! before every sample and every wait slice: pause/resume, rate changes (the timing is
+//! rescaled from the current position), relative and absolute seeks (clamped to the
+//! recording) and status requests; a [`Control`] with a reply channel gets the
+//! [`PlayerState`] after it was applied. A disconnected channel, or [`PlayerCommand::Stop`],
+//! ends the play. Paused, the sample exactly at the position is still published (once:
+//! the frame a paused UI shows after a seek), nothing after it; paused at the end, the
+//! player waits instead of ending. The position arithmetic is [`PlayClock`], pure and tested without
+//! iceoryx2; the TUI's keys and the Zenoh queryable (`crate::zplay`) both drive it here.
 
-use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::mpsc::{Receiver, Sender, TryRecvError};
 use std::time::{Duration, Instant};
 
-use cdpr_msgs::{Stream, Telemetry};
+use cdpr_msgs::{Event, Stream, Telemetry};
 use cdpr_rt::ipc::{wait, IpcNode};
 
 use crate::ports::{PlayerPorts, Sample};
-use crate::topics::{cdpr_messages, decode};
+use crate::reader::{Messages, Recording};
+use crate::topics::decode;
 use crate::RecordError;
 
 /// How to play.
@@ -44,13 +54,75 @@ pub struct PlayOptions {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PlayerCommand {
     TogglePause,
+    /// Pause (no change if paused).
+    Pause,
+    /// Resume (no change if playing).
+    Resume,
     /// Play at this rate (1 = real time, 0 = as fast as possible); negative or non-finite
     /// rates are ignored.
     SetRate(f64),
     /// Move the position by this many seconds (negative: back), clamped to the recording.
     Seek(f64),
+    /// Move the position to this many seconds after the first sample, clamped.
+    SeekTo(f64),
+    /// Change nothing (a status request).
+    Status,
     /// End the play.
     Stop,
+}
+
+/// What the player is doing, the reply to a [`Control`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlayerState {
+    pub position_s: f64,
+    pub duration_s: f64,
+    pub rate: f64,
+    pub paused: bool,
+    pub looped: bool,
+    pub passes: u64,
+    pub telemetry: u64,
+    pub events: u64,
+}
+
+/// A command and, optionally, where to send the state once it is applied.
+#[derive(Debug, Clone)]
+pub struct Control {
+    pub command: PlayerCommand,
+    pub reply: Option<Sender<PlayerState>>,
+}
+
+impl From<PlayerCommand> for Control {
+    fn from(command: PlayerCommand) -> Self {
+        Self { command, reply: None }
+    }
+}
+
+/// Where played samples go.
+pub trait PlaySink {
+    fn publish_telemetry(&mut self, t: &Telemetry) -> Result<(), RecordError>;
+    fn publish_event(&mut self, e: &Event) -> Result<(), RecordError>;
+    /// Waits up to `d`; `false` when the process is asked to stop (SIGINT/SIGTERM).
+    fn wait(&mut self, d: Duration) -> bool;
+}
+
+/// The iceoryx2 services of `cdpr core` (its own node).
+pub struct IceoryxSink<'a> {
+    pub node: &'a IpcNode,
+    pub ports: &'a PlayerPorts,
+}
+
+impl PlaySink for IceoryxSink<'_> {
+    fn publish_telemetry(&mut self, t: &Telemetry) -> Result<(), RecordError> {
+        Ok(self.ports.publish_telemetry(t)?)
+    }
+
+    fn publish_event(&mut self, e: &Event) -> Result<(), RecordError> {
+        Ok(self.ports.publish_event(e)?)
+    }
+
+    fn wait(&mut self, d: Duration) -> bool {
+        wait(self.node, d)
+    }
 }
 
 /// The playback position, in ns since the recording's first sample, as a function of the
@@ -113,6 +185,23 @@ impl PlayClock {
         }
     }
 
+    /// The recording's length, ns.
+    pub fn span_ns(&self) -> f64 {
+        self.span_ns
+    }
+
+    /// Moves to `pos_s` after the first sample, clamped to `[0, span]`; returns the new
+    /// position, ns.
+    pub fn seek_to(&mut self, pos_s: f64, now: Duration) -> f64 {
+        let p = if pos_s.is_finite() {
+            (pos_s * 1e9).clamp(0.0, self.span_ns)
+        } else {
+            self.position(now)
+        };
+        self.set_position(p, now);
+        p
+    }
+
     /// Moves by `delta_s`, clamped to `[0, span]`; returns the new position, ns.
     pub fn seek(&mut self, delta_s: f64, now: Duration) -> f64 {
         let p = if delta_s.is_finite() {
@@ -137,13 +226,17 @@ impl PlayClock {
         Some(Duration::from_secs_f64((target_ns - p) * 1e-9 / self.rate))
     }
 
-    /// Applies `c` (not `Stop`); returns the new position when it was a seek.
+    /// Applies `c` (`Stop` and `Status` change nothing); returns the new position when it
+    /// was a seek.
     pub fn apply(&mut self, c: PlayerCommand, now: Duration) -> Option<f64> {
         match c {
             PlayerCommand::TogglePause => self.toggle_pause(now),
+            PlayerCommand::Pause if !self.paused => self.toggle_pause(now),
+            PlayerCommand::Resume if self.paused => self.toggle_pause(now),
             PlayerCommand::SetRate(r) => self.set_rate(r, now),
             PlayerCommand::Seek(d) => return Some(self.seek(d, now)),
-            PlayerCommand::Stop => {}
+            PlayerCommand::SeekTo(p) => return Some(self.seek_to(p, now)),
+            PlayerCommand::Pause | PlayerCommand::Resume | PlayerCommand::Status | PlayerCommand::Stop => {}
         }
         None
     }
@@ -167,96 +260,199 @@ pub struct PlayStats {
     pub undecodable: u64,
 }
 
-/// The playable samples of a file (telemetry, events), with their log times, in file order.
-pub fn load(buf: &[u8], streams: &[Stream]) -> Result<(Vec<(u64, Sample)>, u64), RecordError> {
-    let mut out = Vec::new();
-    let mut bad = 0;
-    for (s, m) in cdpr_messages(buf)? {
-        if !matches!(s, Stream::Telemetry | Stream::Event) || !streams.contains(&s) {
-            continue;
-        }
-        match decode(s, &m.data) {
-            Ok(x) => out.push((m.log_time, x)),
-            Err(_) => bad += 1,
-        }
-    }
-    Ok((out, bad))
+/// The playable samples of a recording from a position on, streamed (see the module docs).
+pub struct Cursor<'r> {
+    rec: &'r Recording,
+    topics: Vec<String>,
+    /// Log time of the first playable sample, and the span to the last message, ns.
+    first: u64,
+    span: u64,
+    it: Option<Messages>,
+    next: Option<(u64, Sample)>,
+    pub undecodable: u64,
 }
 
-/// Plays `items` on `ports` until done (or forever with `looped`) or SIGINT/SIGTERM.
-pub fn play(
-    node: &IpcNode,
-    ports: &PlayerPorts,
-    items: &[(u64, Sample)],
-    opts: &PlayOptions,
-) -> Result<PlayStats, RecordError> {
-    play_controlled(node, ports, items, opts, None)
+impl<'r> Cursor<'r> {
+    /// The telemetry and events of `streams` in `rec`, at the start.
+    pub fn new(rec: &'r Recording, streams: &[Stream]) -> Result<Self, RecordError> {
+        let playable: Vec<Stream> = streams
+            .iter()
+            .copied()
+            .filter(|s| matches!(s, Stream::Telemetry | Stream::Event))
+            .collect();
+        let topics = rec.topics_of(&playable);
+        let mut c = Self {
+            rec,
+            topics,
+            first: 0,
+            span: 0,
+            it: None,
+            next: None,
+            undecodable: 0,
+        };
+        if c.topics.is_empty() {
+            return Ok(c);
+        }
+        c.it = Some(rec.messages(None, &c.topics)?);
+        if let Some((first, _)) = c.peek()? {
+            c.first = *first;
+            let last = rec.time_range().map_or(c.first, |(_, l)| l);
+            c.span = last.saturating_sub(c.first);
+        }
+        Ok(c)
+    }
+
+    /// Last minus first playable log time, ns (0 for nothing to play).
+    pub fn span_ns(&self) -> u64 {
+        self.span
+    }
+
+    /// Log time of the first playable sample.
+    pub fn first_ns(&self) -> u64 {
+        self.first
+    }
+
+    /// Re-opens the stream at `pos_ns` after the first sample.
+    pub fn seek(&mut self, pos_ns: f64) -> Result<(), RecordError> {
+        if self.topics.is_empty() {
+            return Ok(());
+        }
+        let at = self.first.saturating_add(pos_ns.max(0.0) as u64);
+        self.it = Some(self.rec.messages(Some(at), &self.topics)?);
+        self.next = None;
+        Ok(())
+    }
+
+    /// The next sample (log time, payload), without consuming it.
+    pub fn peek(&mut self) -> Result<Option<&(u64, Sample)>, RecordError> {
+        while self.next.is_none() {
+            let Some(it) = self.it.as_mut() else {
+                return Ok(None);
+            };
+            let Some(m) = it.next() else {
+                self.it = None;
+                return Ok(None);
+            };
+            let m = m?;
+            let Some(s) = m.stream else { continue };
+            match decode(s, &m.data) {
+                Ok(x) => self.next = Some((m.log_time, x)),
+                Err(_) => self.undecodable += 1,
+            }
+        }
+        Ok(self.next.as_ref())
+    }
+
+    /// Consumes the peeked sample.
+    pub fn advance(&mut self) {
+        self.next = None;
+    }
+}
+
+/// Plays `rec` into `sink` until done (or forever with `looped`) or SIGINT/SIGTERM.
+pub fn play(rec: &Recording, sink: &mut dyn PlaySink, opts: &PlayOptions) -> Result<PlayStats, RecordError> {
+    play_controlled(rec, sink, opts, None)
+}
+
+fn state(clock: &PlayClock, now: Duration, opts: &PlayOptions, st: &PlayStats) -> PlayerState {
+    PlayerState {
+        position_s: clock.position(now).clamp(0.0, clock.span_ns()) * 1e-9,
+        duration_s: clock.span_ns() * 1e-9,
+        rate: clock.rate(),
+        paused: clock.paused(),
+        looped: opts.looped,
+        passes: st.passes,
+        telemetry: st.telemetry,
+        events: st.events,
+    }
 }
 
 /// [`play`], steered by `control` when given (see the module docs): it is polled before
 /// each sample and between wait slices of at most 20 ms (100 ms without a channel).
 pub fn play_controlled(
-    node: &IpcNode,
-    ports: &PlayerPorts,
-    items: &[(u64, Sample)],
+    rec: &Recording,
+    sink: &mut dyn PlaySink,
     opts: &PlayOptions,
-    control: Option<&Receiver<PlayerCommand>>,
+    control: Option<&Receiver<Control>>,
 ) -> Result<PlayStats, RecordError> {
     let mut st = PlayStats::default();
-    let (Some(&(first, _)), Some(&(last, _))) = (items.first(), items.last()) else {
+    let mut cur = Cursor::new(rec, &opts.streams)?;
+    if cur.peek()?.is_none() {
+        st.undecodable = cur.undecodable;
         return Ok(st);
-    };
+    }
+    let first = cur.first_ns();
     let slice = if control.is_some() {
         Duration::from_millis(20)
     } else {
         Duration::from_millis(100)
     };
     let offset_ns = opts.start_offset_s.max(0.0) * 1e9;
-    let start_at = index_at(items, offset_ns);
+    if offset_ns > 0.0 {
+        cur.seek(offset_ns)?;
+    }
     let t0 = Instant::now();
     let paused = opts.start_paused && control.is_some();
-    let mut clock = PlayClock::new(offset_ns, opts.rate, paused, (last - first) as f64, t0.elapsed());
-    let mut i = start_at;
+    let mut clock = PlayClock::new(offset_ns, opts.rate, paused, cur.span_ns() as f64, t0.elapsed());
     let mut since_wait = 0u32;
     st.passes = 1;
+    let done = |mut st: PlayStats, cur: &Cursor, interrupted: bool| {
+        st.interrupted = interrupted;
+        st.undecodable = cur.undecodable;
+        Ok(st)
+    };
     loop {
         if let Some(rx) = control {
             loop {
                 match rx.try_recv() {
-                    Ok(PlayerCommand::Stop) | Err(TryRecvError::Disconnected) => {
-                        st.interrupted = true;
-                        return Ok(st);
+                    Err(TryRecvError::Disconnected) => return done(st, &cur, true),
+                    Ok(Control {
+                        command: PlayerCommand::Stop,
+                        reply,
+                    }) => {
+                        if let Some(r) = reply {
+                            let _ = r.send(state(&clock, t0.elapsed(), opts, &st));
+                        }
+                        return done(st, &cur, true);
                     }
                     Ok(c) => {
-                        if let Some(p) = clock.apply(c, t0.elapsed()) {
-                            i = index_at(items, p);
+                        if let Some(p) = clock.apply(c.command, t0.elapsed()) {
+                            cur.seek(p)?;
+                        }
+                        if let Some(r) = c.reply {
+                            let _ = r.send(state(&clock, t0.elapsed(), opts, &st));
                         }
                     }
                     Err(TryRecvError::Empty) => break,
                 }
             }
         }
-        if i >= items.len() {
-            if !opts.looped {
-                return Ok(st);
+        let Some(&(log, ref s)) = cur.peek()? else {
+            if clock.paused() {
+                // Paused at the end (a seek there): wait for a resume or a seek back.
+                if !sink.wait(slice) {
+                    return done(st, &cur, true);
+                }
+                continue;
             }
-            if !wait(node, Duration::ZERO) {
-                st.interrupted = true;
-                return Ok(st);
+            if !opts.looped {
+                return done(st, &cur, false);
+            }
+            if !sink.wait(Duration::ZERO) {
+                return done(st, &cur, true);
             }
             st.passes += 1;
-            i = start_at;
+            cur.seek(offset_ns)?;
             clock.set_position(offset_ns, t0.elapsed());
             continue;
-        }
-        let (log, s) = &items[i];
+        };
+        let s = *s;
         match clock.until(log.saturating_sub(first) as f64, t0.elapsed()) {
             Some(d) if d.is_zero() => {}
             d => {
                 since_wait = 0;
-                if !wait(node, d.unwrap_or(slice).min(slice)) {
-                    st.interrupted = true;
-                    return Ok(st);
+                if !sink.wait(d.unwrap_or(slice).min(slice)) {
+                    return done(st, &cur, true);
                 }
                 continue;
             }
@@ -267,26 +463,25 @@ pub fn play_controlled(
             since_wait += 1;
             if since_wait >= 256 {
                 since_wait = 0;
-                if !wait(node, Duration::ZERO) {
-                    st.interrupted = true;
-                    return Ok(st);
+                if !sink.wait(Duration::ZERO) {
+                    return done(st, &cur, true);
                 }
             }
         }
         match s {
             Sample::Telemetry(t) => {
-                let mut t: Telemetry = *t;
+                let mut t: Telemetry = t;
                 t.set(Telemetry::PLAYBACK, true);
-                ports.publish_telemetry(&t)?;
+                sink.publish_telemetry(&t)?;
                 st.telemetry += 1;
             }
             Sample::Event(e) => {
-                ports.publish_event(e)?;
+                sink.publish_event(&e)?;
                 st.events += 1;
             }
             _ => {}
         }
-        i += 1;
+        cur.advance();
     }
 }
 
@@ -345,6 +540,25 @@ mod tests {
         assert_eq!(c.apply(PlayerCommand::Seek(-30.0), ms(100)), Some(0.0));
         assert_eq!(c.apply(PlayerCommand::Seek(f64::NAN), ms(100)), Some(0.0));
         assert!(c.paused(), "a seek keeps the pause");
+        assert_eq!(c.apply(PlayerCommand::SeekTo(4.5), ms(100)), Some(4.5 * S));
+        assert_eq!(c.apply(PlayerCommand::SeekTo(99.0), ms(100)), Some(10.0 * S));
+        assert_eq!(c.apply(PlayerCommand::SeekTo(f64::NAN), ms(100)), Some(10.0 * S));
+    }
+
+    #[test]
+    fn pause_and_resume_are_idempotent_and_status_changes_nothing() {
+        let mut c = PlayClock::new(0.0, 1.0, false, 10.0 * S, ms(0));
+        c.apply(PlayerCommand::Pause, ms(1000));
+        c.apply(PlayerCommand::Pause, ms(2000));
+        assert!(c.paused());
+        assert_eq!(c.position(ms(3000)), 1.0 * S);
+        let before = c;
+        assert_eq!(c.apply(PlayerCommand::Status, ms(3000)), None);
+        assert_eq!(c, before);
+        c.apply(PlayerCommand::Resume, ms(3000));
+        c.apply(PlayerCommand::Resume, ms(3500));
+        assert!(!c.paused());
+        assert_eq!(c.position(ms(4000)), 2.0 * S);
     }
 
     #[test]

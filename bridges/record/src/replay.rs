@@ -32,7 +32,8 @@ use cdpr_rt::{CoreTick, TickInputs, TickOutputs};
 use serde::Serialize;
 
 use crate::ports::Sample;
-use crate::topics::{cdpr_messages, decode};
+use crate::reader::Recording;
+use crate::topics::decode;
 use crate::RecordError;
 
 /// The cdpr streams of a recording, decoded, with their log times.
@@ -46,10 +47,15 @@ pub struct Recorded {
     pub undecodable: u64,
 }
 
-/// Decodes every cdpr message of `buf` (a cut-short file up to its last whole chunk).
-pub fn load(buf: &[u8]) -> Result<Recorded, RecordError> {
+/// Decodes every cdpr message of `rec` (a cut-short file up to its last whole chunk),
+/// streamed from the file: what is held is the decoded messages (the plan needs all of
+/// them), not the file's bytes.
+pub fn load(rec: &Recording) -> Result<Recorded, RecordError> {
     let mut r = Recorded::default();
-    for (s, m) in cdpr_messages(buf)? {
+    let topics = rec.topics_of(&cdpr_msgs::Stream::ALL);
+    for m in rec.messages(None, &topics)? {
+        let m = m?;
+        let Some(s) = m.stream else { continue };
         match decode(s, &m.data) {
             Ok(Sample::Command(c)) => r.commands.push((m.log_time, c)),
             Ok(Sample::Setpoint(c)) => r.setpoints.push((m.log_time, c)),

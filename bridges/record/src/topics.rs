@@ -42,23 +42,6 @@ pub fn stream_of_topic(topic: &str) -> Option<Stream> {
     Stream::ALL.into_iter().find(|s| s.suffix() == last)
 }
 
-/// The cdpr stream messages of a recording, in file order, with their stream; a file cut
-/// short (killed recorder) is read up to its last whole chunk. Play, replay and the like
-/// iterate this instead of each filtering the raw MCAP messages again.
-pub fn cdpr_messages(
-    buf: &[u8],
-) -> Result<impl Iterator<Item = (Stream, mcap::Message<'_>)>, mcap::McapError> {
-    let messages = mcap::MessageStream::new_with_options(buf, mcap::read::Options::IgnoreEndMagic.into())?;
-    Ok(messages.map_while(Result::ok).filter_map(|m| {
-        let s = m
-            .channel
-            .topic
-            .starts_with("/cdpr/")
-            .then(|| stream_of_topic(&m.channel.topic));
-        s.flatten().map(|s| (s, m))
-    }))
-}
-
 /// Parses a stream name (`command`, `setpoint`, `feedback`, `telemetry`, `event`; `events`
 /// and `commands` are accepted too).
 pub fn parse_stream(s: &str) -> Option<Stream> {

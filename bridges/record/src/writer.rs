@@ -246,11 +246,24 @@ impl<W: Write + Seek> SessionWriter<W> {
 
     /// Writes one sample received at wall-clock `log_ns`.
     pub fn write(&mut self, log_ns: u64, sample: &Sample) -> mcap::McapResult<()> {
+        self.write_from(log_ns, sample, None)
+    }
+
+    /// [`Self::write`], counting the sequence per `sender` (a stream with several numbering
+    /// senders, like the events a bridge forwards and its own); `None`: per command source,
+    /// one sequence for every other stream.
+    pub fn write_from(
+        &mut self,
+        log_ns: u64,
+        sample: &Sample,
+        sender: Option<&[u8]>,
+    ) -> mcap::McapResult<()> {
         let stream = sample.stream();
         let i = index(stream);
         let data = topics::encode(sample);
-        let source: &[u8] = match sample {
-            Sample::Command(c) => &c.source_id,
+        let source: &[u8] = match (sender, sample) {
+            (Some(s), _) => s,
+            (None, Sample::Command(c)) => &c.source_id,
             _ => &[],
         };
         let (drops, restart) = self.trackers[i].push(source, sample.sequence());
@@ -312,6 +325,16 @@ impl<W: Write + Seek> SessionWriter<W> {
             },
             &data,
         )
+    }
+
+    /// Writes one more metadata record (e.g. [`crate::remote::METADATA_REMOTE`]), flushed at
+    /// once like the session's own.
+    pub fn add_metadata(&mut self, name: &str, metadata: BTreeMap<String, String>) -> mcap::McapResult<()> {
+        self.mcap.write_metadata(&Metadata {
+            name: name.to_string(),
+            metadata,
+        })?;
+        self.mcap.flush()
     }
 
     /// Closes the current chunk and flushes it to the file (a killed recorder loses at

@@ -29,6 +29,9 @@ fn write_file(path: &std::path::Path, n: u32, skip: u32) {
         let t = Telemetry {
             timestamp_ns: u64::from(i) * 1_000_000,
             sequence: i,
+            mode: CommandMode::Hold.code(),
+            safety_state: SafetyState::Stopped.code(),
+            reason: Reason::None.code(),
             ..Telemetry::default()
         };
         let s = DriveSetpoint {
@@ -75,10 +78,67 @@ fn summary_and_scan_agree_and_a_cut_file_is_scanned() {
     assert!(n > 100 && n < 999, "{n}");
     assert!(c.note.is_some());
     let csv = dir.join("csv");
-    let files = cdpr_record::export::export_csv(&bytes, &csv).unwrap();
+    let rec = cdpr_record::reader::Recording::open(&path).unwrap();
+    let files = cdpr_record::export::export_csv(&rec, &csv).unwrap();
     assert!(files
         .iter()
         .any(|f| f.topic.ends_with("/telemetry") && f.rows == 999));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_streaming_reader_reads_complete_and_cut_files_and_seeks() {
+    use cdpr_record::reader::Recording;
+    let dir = std::env::temp_dir().join(format!("cdpr-record-reader-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("a.mcap");
+    write_file(&path, 1000, 500);
+    let rec = Recording::open(&path).unwrap();
+    assert!(rec.complete());
+    assert_eq!(rec.session()["robot"], "creator");
+    assert!(rec.config_toml().unwrap().contains("[robot]") || !rec.config_toml().unwrap().is_empty());
+    let topics = rec.topics_of(&[Stream::Telemetry]);
+    assert_eq!(topics, ["/cdpr/creator/telemetry"]);
+    let all: Vec<_> = rec.messages(None, &topics).unwrap().map(Result::unwrap).collect();
+    assert_eq!(all.len(), 999);
+    assert!(all.windows(2).all(|w| w[0].log_time < w[1].log_time));
+    assert!(all.iter().all(|m| m.stream == Some(Stream::Telemetry)));
+    // From a log time on: the messages at or after it only.
+    let from = 10_000 + 700 * 1_000_000;
+    let tail: Vec<_> = rec
+        .messages(Some(from), &topics)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(tail.len(), 300);
+    assert_eq!(tail[0].sequence, 700);
+    // The play cursor over it: span, seek, peek.
+    let mut c = cdpr_record::play::Cursor::new(&rec, &[Stream::Telemetry]).unwrap();
+    assert_eq!(c.first_ns(), 10_000);
+    assert_eq!(c.span_ns(), 999 * 1_000_000);
+    c.seek(250e6).unwrap();
+    assert_eq!(c.peek().unwrap().unwrap().0, 10_000 + 250 * 1_000_000);
+    assert_eq!(c.undecodable, 0);
+    // Cut in the middle: no summary; the skim finds the whole chunks before the cut.
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let rc = Recording::open(&cut).unwrap();
+    assert!(!rc.complete());
+    assert!(rc.note().is_some());
+    // Times from the statistics, or from the chunks that hold messages (not the first,
+    // schema-only chunk the writer flushes before any message).
+    assert_eq!(rec.time_range(), Some((10_000, 10_000 + 999 * 1_000_000)));
+    assert_eq!(rc.time_range().map(|r| r.0), Some(10_000));
+    assert_eq!(rc.session()["robot"], "creator");
+    let n = rc.messages(None, &topics).unwrap().map(Result::unwrap).count();
+    let scanned = info(&cut, false)
+        .unwrap()
+        .channel(Stream::Telemetry)
+        .unwrap()
+        .count;
+    assert_eq!(n as u64, scanned);
+    assert!(n > 100 && n < 999, "{n}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -85,6 +85,12 @@ impl Keys {
         format!("{}/control", self.base)
     }
 
+    /// `cdpr/<robot>/player/control` (queryable of `cdpr play --to zenoh`): pause, resume,
+    /// seek, rate and status of a running player.
+    pub fn player_control(&self) -> String {
+        format!("{}/player/control", self.base)
+    }
+
     /// The command kind a `cdpr/<robot>/cmd/<kind>` key names, if it is one of ours.
     pub fn command_kind(&self, key: &str) -> Option<CommandKind> {
         let rest = key.strip_prefix(&self.base)?.strip_prefix("/cmd/")?;
@@ -111,6 +117,7 @@ impl Keys {
             k.status(),
             k.check(),
             k.control(),
+            k.player_control(),
         ]);
         v
     }

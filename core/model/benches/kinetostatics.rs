@@ -2,12 +2,18 @@
 //! the previous 1 ms tick along a slow path (a closed circle, 1 mm per tick, so the
 //! benchmark's wrap-around is a tick like any other), and the cold starts.
 //!
+//! The task law's solve (the sphere centre held, the plate origin solved with the
+//! orientation) is measured the same way, alone and as the whole controller step.
+//!
 //! The robot is the shipped default. The path circles the point near the workspace centre
 //! whose least-tilt equilibrium is stable and tilts least (printed at start).
 
+use cdpr_model::control::{ControlInput, ControlOutput, Controller, TaskController};
 use cdpr_model::kinetostatics::{
-    forward, forward_cold, inverse, ForwardOptions, ForwardSolution, InverseOptions, InverseSolution,
+    forward, forward_cold, inverse, inverse_sphere_center, ForwardOptions, ForwardSolution, InverseOptions,
+    InverseSolution,
 };
+use cdpr_model::trajectory::Trajectory;
 use cdpr_model::{Robot, Vector3, Vector8};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -106,6 +112,46 @@ fn bench(c: &mut Criterion) {
             i = (i + 1) % TICKS;
             inv = inverse(&robot, black_box(&ps[i]), &m0, &phi, Some(&inv), &io);
             black_box(&inv);
+        })
+    });
+    // The task law: the sphere centre on the same path.
+    let c_s = robot.wrist.params.center;
+    let xs: Vec<Vector3> = ps.iter().map(|p| p + c_s).collect();
+    let mut task = inverse_sphere_center(&robot, &xs[0], &m0, &phi, None, &io);
+    for x in &xs {
+        task = inverse_sphere_center(&robot, x, &m0, &phi, Some(&task), &io);
+    }
+    c.bench_function("kinetostatics/inverse sphere centre warm (previous tick)", |b| {
+        b.iter(|| {
+            i = (i + 1) % TICKS;
+            task = inverse_sphere_center(&robot, black_box(&xs[i]), &m0, &phi, Some(&task), &io);
+            black_box(&task);
+        })
+    });
+    let text = format!(
+        "[start]\nplate_position = [{}, {}, {}]\n[[segments]]\nduration = 1.0\n",
+        ctr.x, ctr.y, ctr.z
+    );
+    let tr = Trajectory::from_toml_str(&text, "bench.toml").expect("bench trajectory");
+    let mut ctl = TaskController::new(&robot);
+    let mut out = ControlOutput::at_rest(Vector8::zeros());
+    let mut input = ControlInput {
+        dt: 1e-3,
+        setpoint: tr.sample(0.0),
+        q_measured: Vector8::zeros(),
+        sphere_orientation: None,
+        sphere_gyro: None,
+    };
+    for p in &ps {
+        input.setpoint.plate_position = *p;
+        ctl.step(&input, &mut out);
+    }
+    c.bench_function("control/task step (warm, predicted)", |b| {
+        b.iter(|| {
+            i = (i + 1) % TICKS;
+            input.setpoint.plate_position = ps[i];
+            ctl.step(black_box(&input), &mut out);
+            black_box(&out);
         })
     });
     c.bench_function("kinetostatics/inverse cold", |b| {

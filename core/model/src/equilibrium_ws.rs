@@ -13,7 +13,7 @@ use crate::kinematics::Pose;
 use crate::kinetostatics::{forward, inverse, ForwardOptions, Guess, InverseOptions};
 use crate::robot::Robot;
 use crate::workspace::Grid;
-use crate::{Vector3, Vector8};
+use crate::{Matrix3, Vector3, Vector8};
 
 /// What the equilibrium workspace found at one grid point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,6 +25,8 @@ pub struct EquilibriumPoint {
     pub feasible: bool,
     /// Least tilt found (rad); NaN when inverse kinetostatics found no equilibrium in bounds.
     pub tilt: f64,
+    /// The plate orientation of that least-tilt equilibrium (meaningful when `balanced`).
+    pub orientation: Matrix3,
     /// Inverse kinetostatics found an equilibrium in bounds (stable or not).
     pub balanced: bool,
     /// ... and it is stable.
@@ -46,6 +48,7 @@ pub fn equilibrium_point(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64
         position: *p,
         feasible: false,
         tilt: f64::NAN,
+        orientation: inv.pose.r,
         balanced: inv.feasible,
         stable: inv.feasible && inv.stability.stable,
         confirmed: false,
@@ -86,6 +89,10 @@ pub fn evaluate(robot: &Robot, grid: &Grid, max_tilt: f64, mut each: impl FnMut(
     }
     n
 }
+
+#[cfg(test)]
+#[path = "equilibrium_ws_brute.rs"]
+mod brute;
 
 #[cfg(test)]
 mod tests {

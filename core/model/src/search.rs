@@ -1,20 +1,29 @@
-//! The optimal-arrangement search: the static workspace `N_S` of every arrangement of an
-//! [`Enumeration`], keeping the best K.
+//! The optimal-arrangement search: the score of every arrangement of an [`Enumeration`],
+//! keeping the best K. Two objectives ([`Objective`]):
+//! - `Workspace`: the paper's static workspace `N_S` at a fixed orientation (plate or full
+//!   mode);
+//! - `Equilibrium`: the number of grid points of the *equilibrium* workspace
+//!   ([`crate::equilibrium_ws`]): a stable equilibrium with tensions in bounds and tilt within
+//!   the bound, orientation free (see [`crate::search_eq`]).
 //!
 //! Exact speed-ups only:
 //! - plate columns `[u; (R b) × u]` are cached per (exit point, anchor point, grid point),
-//!   since every arrangement reuses the same 8 × 15 pairs;
-//! - an arrangement stops being evaluated as soon as its feasible count plus the points left
-//!   cannot reach the current K-th best (the bound only rises, and a pruned arrangement is
-//!   strictly worse than the final K-th best, so the top K are exactly those of a full search);
-//! - points are visited boundary first, where infeasibility is likeliest, so pruning bites early.
+//!   since every arrangement reuses the same 8 × 15 pairs (workspace objective);
+//! - an arrangement stops being evaluated as soon as its count plus the points left cannot
+//!   reach the current K-th best (the bound only rises, and a pruned arrangement is strictly
+//!   worse than the final K-th best, so the top K are exactly those of a full search);
+//! - points are visited where failure is likeliest first, so pruning bites early: boundary
+//!   first (workspace objective), and for the equilibrium objective the points that have
+//!   failed most often in the arrangements evaluated so far. The order never changes a count
+//!   of a fully evaluated arrangement, only how soon a hopeless one is dropped.
 //!
-//! Results are sorted by (N_S descending, id ascending): deterministic whatever the thread
+//! Results are sorted by (count descending, id ascending): deterministic whatever the thread
 //! timing.
 
 use crate::arrange::Enumeration;
 use crate::kinematics::{Cables, Eval, Pose};
 use crate::robot::Robot;
+use crate::search_eq::{count_equilibrium, EqShared};
 use crate::tension::{Mode, TensionSolver};
 use crate::workspace::Grid;
 use crate::{Matrix3, Matrix9x8, Vector3, Vector8, N_ANCHORS, N_CABLES};
@@ -22,14 +31,28 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+/// What an arrangement is ranked by.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Objective {
+    /// `N_S` of the static workspace at `SearchOptions::orientation` in `SearchOptions::mode`.
+    Workspace,
+    /// `N_S` of the equilibrium workspace with least tilt at most `max_tilt` (rad).
+    Equilibrium { max_tilt: f64 },
+}
+
 /// What to search.
 #[derive(Debug, Clone, Copy)]
 pub struct SearchOptions {
     pub grid: Grid,
     /// Plate orientation at which the workspace is evaluated (the paper: identity).
+    /// Workspace objective only.
     pub orientation: Matrix3,
+    /// Workspace objective only.
     pub mode: Mode,
+    /// Workspace objective only (the equilibrium objective uses `m_ext = 0`, as
+    /// [`crate::equilibrium_ws`] does).
     pub m_ext: Vector3,
+    pub objective: Objective,
     /// How many of the best arrangements to keep.
     pub top_k: usize,
     /// Stop evaluating an arrangement once it cannot enter the top K (exact).
@@ -40,7 +63,7 @@ pub struct SearchOptions {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ranked {
     pub id: usize,
-    /// `N_S`.
+    /// `N_S` (of the objective's workspace).
     pub feasible: usize,
     /// `R_S`.
     pub ratio: f64,
@@ -55,10 +78,34 @@ pub struct SearchResult {
     pub examined: usize,
     /// Of those, stopped early by the bound.
     pub pruned: usize,
-    /// Point feasibility tests carried out.
+    /// Point tests carried out (tension feasibility, or equilibrium solves).
     pub point_tests: u64,
     /// True when stopped by the cancel flag before the end: `top` is the best so far.
     pub cancelled: bool,
+}
+
+/// How the evaluation of one arrangement ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Outcome {
+    /// Every point evaluated: the count.
+    Counted(usize),
+    /// Dropped: it cannot reach the K-th best.
+    Pruned,
+    /// The cancel flag stopped it half-way: no result.
+    Cancelled,
+}
+
+/// Grid points ordered boundary first (normalised infinity-norm distance from the box
+/// centre, descending; ties by index), where infeasibility is likeliest.
+pub(crate) fn boundary_first(grid: &Grid, positions: &[Vector3]) -> Vec<usize> {
+    let c = (grid.min + grid.max) / 2.0;
+    let half = (grid.max - grid.min) / 2.0;
+    let mut order: Vec<usize> = (0..positions.len()).collect();
+    order.sort_by_key(|i| {
+        let d = (positions[*i] - c).component_div(&half);
+        -(d.amax() * 1e6).round() as i64
+    });
+    order
 }
 
 /// Plate columns and weight wrench for every (exit, anchor, point) at one orientation.
@@ -90,15 +137,7 @@ impl Cache {
                 }
             }
         }
-        let c = (grid.min + grid.max) / 2.0;
-        let half = (grid.max - grid.min) / 2.0;
-        let mut order: Vec<usize> = (0..n_points).collect();
-        // Normalised infinity-norm distance from the centre: 1 on the box faces.
-        let key = |i: &usize| {
-            let d = (positions[*i] - c).component_div(&half);
-            -(d.amax() * 1e6).round() as i64
-        };
-        order.sort_by_key(key);
+        let order = boundary_first(grid, &positions);
         Self {
             n_points,
             order,
@@ -112,22 +151,22 @@ impl Cache {
     }
 }
 
-/// Counts the feasible points of one arrangement, giving up (returning `None`) once
+/// Counts the feasible points of one arrangement (workspace objective), giving up once
 /// `found + left < need`.
-#[allow(clippy::too_many_arguments)]
-fn count(
+fn count_workspace(
     robot: &Robot,
     cache: &Cache,
     solver: &mut TensionSolver,
     opts: &SearchOptions,
     need: &AtomicUsize,
     tests: &mut u64,
-) -> Option<usize> {
+) -> Outcome {
+    let pose0 = Pose {
+        p: Vector3::zeros(),
+        r: opts.orientation,
+    };
     let mut eval = Eval {
-        pose: Pose {
-            p: Vector3::zeros(),
-            r: opts.orientation,
-        },
+        pose: pose0,
         cables: Cables {
             vectors: [Vector3::zeros(); N_CABLES],
             lengths: Vector8::zeros(),
@@ -135,13 +174,7 @@ fn count(
             anchors_f0: [Vector3::zeros(); N_CABLES],
         },
         w: Matrix9x8::zeros(),
-        w_e: robot.external_wrench(
-            &Pose {
-                p: Vector3::zeros(),
-                r: opts.orientation,
-            },
-            &opts.m_ext,
-        ),
+        w_e: robot.external_wrench(&pose0, &opts.m_ext),
     };
     let sw = opts.orientation * robot.wrist_block;
     eval.w.fixed_rows_mut::<3>(6).copy_from(&sw);
@@ -149,7 +182,7 @@ fn count(
     let mut found = 0usize;
     for (done, &j) in cache.order.iter().enumerate() {
         if opts.prune && found + (n - done) < need.load(Ordering::Relaxed) {
-            return None;
+            return Outcome::Pruned;
         }
         let mut ok = true;
         for i in 0..N_CABLES {
@@ -171,55 +204,90 @@ fn count(
             found += 1;
         }
     }
-    Some(found)
+    Outcome::Counted(found)
 }
 
-/// Searches the arrangements `ids` of `enumeration`. `progress` gets the number of
-/// arrangements finished since its last call; `cancel` stops the search between
-/// arrangements, keeping the best so far.
+/// Searches the arrangements `ids` of `enumeration` (any subset, any order). `progress`
+/// gets the number of arrangements finished since its last call; `cancel` stops the search
+/// (between arrangements, and between points for the equilibrium objective), keeping the
+/// best so far.
 pub fn search(
     robot: &Robot,
     enumeration: &Enumeration,
-    ids: std::ops::Range<usize>,
+    ids: &[usize],
     opts: &SearchOptions,
     progress: &(dyn Fn(u64) + Sync),
     cancel: &AtomicBool,
 ) -> SearchResult {
-    let cache = Cache::new(robot, &opts.grid, &opts.orientation);
+    let cache = match opts.objective {
+        Objective::Workspace => Some(Cache::new(robot, &opts.grid, &opts.orientation)),
+        Objective::Equilibrium { .. } => None,
+    };
+    let eq = match opts.objective {
+        Objective::Equilibrium { .. } => Some(EqShared::new(&opts.grid)),
+        Objective::Workspace => None,
+    };
     let k = opts.top_k.max(1);
     let need = AtomicUsize::new(0);
     let top: Mutex<Vec<Ranked>> = Mutex::new(Vec::with_capacity(k + 1));
     let examined = AtomicUsize::new(0);
     let pruned = AtomicUsize::new(0);
     let tests = AtomicU64::new(0);
-    let points = cache.n_points as f64;
-    let chunk = 64usize;
-    let starts: Vec<usize> = ids.clone().step_by(chunk).collect();
-    starts.par_iter().for_each_init(
+    let points = opts.grid.len() as f64;
+    // An equilibrium evaluation costs ~1 ms per point: small chunks keep the progress bar
+    // and the adaptive point order fresh.
+    let chunk = match opts.objective {
+        Objective::Workspace => 64,
+        Objective::Equilibrium { .. } => 2,
+    };
+    ids.par_chunks(chunk).for_each_init(
         || TensionSolver::new(robot),
-        |solver, &start| {
+        |solver, chunk_ids| {
             if cancel.load(Ordering::Relaxed) {
                 return;
             }
+            let order = eq.as_ref().map(EqShared::order);
             let mut my_tests = 0u64;
-            let end = (start + chunk).min(ids.end);
-            for id in start..end {
+            let mut finished = 0u64;
+            for &id in chunk_ids {
+                if cancel.load(Ordering::Relaxed) {
+                    break;
+                }
+                finished += 1;
                 let Ok(r) = robot.with_arrangement(enumeration.arrangement(id)) else {
                     examined.fetch_add(1, Ordering::Relaxed);
                     continue;
                 };
-                match count(&r, &cache, solver, opts, &need, &mut my_tests) {
-                    None => {
+                let outcome = match (opts.objective, &cache, &eq, &order) {
+                    (Objective::Workspace, Some(c), _, _) => {
+                        count_workspace(&r, c, solver, opts, &need, &mut my_tests)
+                    }
+                    (Objective::Equilibrium { max_tilt }, _, Some(s), Some(o)) => count_equilibrium(
+                        &r,
+                        s,
+                        o,
+                        max_tilt,
+                        opts.prune.then_some(&need),
+                        cancel,
+                        &mut my_tests,
+                    ),
+                    _ => unreachable!("the cache matches the objective"),
+                };
+                match outcome {
+                    Outcome::Cancelled => {
+                        finished -= 1;
+                        break;
+                    }
+                    Outcome::Pruned => {
                         pruned.fetch_add(1, Ordering::Relaxed);
                     }
-                    Some(found) => {
+                    Outcome::Counted(found) => {
                         let mut t = top.lock().expect("no panics while holding the lock");
-                        let cand = Ranked {
+                        t.push(Ranked {
                             id,
                             feasible: found,
                             ratio: found as f64 / points,
-                        };
-                        t.push(cand);
+                        });
                         t.sort_by(|a, b| b.feasible.cmp(&a.feasible).then(a.id.cmp(&b.id)));
                         t.truncate(k);
                         if t.len() == k {
@@ -230,7 +298,7 @@ pub fn search(
                 examined.fetch_add(1, Ordering::Relaxed);
             }
             tests.fetch_add(my_tests, Ordering::Relaxed);
-            progress((end - start) as u64);
+            progress(finished);
         },
     );
     let top = top.into_inner().expect("no poisoned lock");
@@ -241,6 +309,18 @@ pub fn search(
         point_tests: tests.into_inner(),
         cancelled: cancel.load(Ordering::Relaxed),
     }
+}
+
+/// `0..n` as a list of ids (the whole enumeration).
+pub fn all_ids(n: usize) -> Vec<usize> {
+    (0..n).collect()
+}
+
+/// `n` ids spread evenly over `0..len` (`floor(j len / n)`): a fixed, deterministic subset
+/// that samples every single-cable combination and permutation prefix alike.
+pub fn strided_ids(len: usize, n: usize) -> Vec<usize> {
+    let n = n.min(len);
+    (0..n).map(|j| j * len / n).collect()
 }
 
 #[cfg(test)]
@@ -255,6 +335,7 @@ mod tests {
             orientation: Matrix3::identity(),
             mode: Mode::Plate,
             m_ext: Vector3::zeros(),
+            objective: Objective::Workspace,
             top_k: k,
             prune,
         }
@@ -283,7 +364,7 @@ mod tests {
             .collect();
         brute.sort_by(|a, b| b.feasible.cmp(&a.feasible).then(a.id.cmp(&b.id)));
         brute.truncate(5);
-        let got = search(&robot, &e, 0..e.len(), &o, &|_| {}, &cancel);
+        let got = search(&robot, &e, &all_ids(e.len()), &o, &|_| {}, &cancel);
         assert_eq!(got.top, brute);
         assert_eq!(got.examined, e.len());
         assert!(brute[0].feasible > 0, "the small grid should have some workspace");
@@ -294,16 +375,9 @@ mod tests {
         let robot = Robot::default_robot();
         let e = Enumeration::new(&robot, SingleSet::Reduced);
         let cancel = AtomicBool::new(false);
-        let range = 40_320..40_320 + 3_000;
-        let a = search(
-            &robot,
-            &e,
-            range.clone(),
-            &opts(&robot, 3, 4, true),
-            &|_| {},
-            &cancel,
-        );
-        let b = search(&robot, &e, range, &opts(&robot, 3, 4, false), &|_| {}, &cancel);
+        let range: Vec<usize> = (40_320..40_320 + 3_000).collect();
+        let a = search(&robot, &e, &range, &opts(&robot, 3, 4, true), &|_| {}, &cancel);
+        let b = search(&robot, &e, &range, &opts(&robot, 3, 4, false), &|_| {}, &cancel);
         assert_eq!(a.top, b.top);
         assert_eq!(a.examined, 3_000);
         assert!(a.point_tests <= b.point_tests);
@@ -317,7 +391,7 @@ mod tests {
         let r = search(
             &robot,
             &e,
-            0..e.len(),
+            &all_ids(e.len()),
             &opts(&robot, 2, 3, true),
             &|_| {},
             &cancel,
@@ -326,3 +400,7 @@ mod tests {
         assert!(r.examined < e.len());
     }
 }
+
+#[cfg(test)]
+#[path = "search_eq_tests.rs"]
+mod eq_tests;

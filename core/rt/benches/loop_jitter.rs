@@ -8,8 +8,15 @@
 //! `spin` (`node.wait` until 300 µs before it, then spin; the sleep's cross-core wake-up
 //! of ~80 µs on this VM is then hidden).
 //!
+//! Either may add `-rt` (`sleep-rt`, `spin-rt`): the core's thread asks for what `cdpr core
+//! --rt --cpu 1` asks (SCHED_FIFO 80, mlockall, CPU 1) and the drive's for SCHED_FIFO 70 on
+//! CPU 0, as a deployment would run them; refusals are printed and the run goes on.
+//!
+//! `stall` / `stall-rt` is the baseline beside them: a thread that only reads the clock,
+//! so every gap it sees is time nobody on that CPU could have run (see [`stall_baseline`]).
+//!
 //! `cargo bench -p cdpr-rt --bench loop_jitter` (env `CDPR_JITTER_SECS`, default 60 s per
-//! run; `CDPR_JITTER_MODES`, default `sleep,spin`).
+//! run; `CDPR_JITTER_MODES`, default `sleep,spin`; e.g. `stall-rt,sleep-rt,spin-rt`).
 
 mod common;
 
@@ -20,6 +27,7 @@ use std::time::{Duration, Instant};
 
 use cdpr_rt::ipc::{node, wait, ClientPorts, Config, CorePorts, DrivePorts};
 use cdpr_rt::msgs::{DriveFeedback, DriveSetpoint, OperatorCommand, SafetyState, ServiceNames};
+use cdpr_rt::rt::RtRequest;
 use cdpr_rt::{CoreCycle, CoreTick, Drive, SimDrive, TickConfig};
 use common::{header, row, Stats};
 
@@ -34,7 +42,7 @@ struct Run {
     ok_ticks: usize,
 }
 
-fn run(config: &Config, secs: f64, spin: bool, robot_name: &str) -> Run {
+fn run(config: &Config, secs: f64, spin: bool, rt: bool, robot_name: &str) -> Run {
     let robot = common::robot();
     let cfg = TickConfig::for_robot(&robot, 1000.0);
     let names = ServiceNames::new(robot_name).unwrap();
@@ -46,6 +54,13 @@ fn run(config: &Config, secs: f64, spin: bool, robot_name: &str) -> Run {
         let (config, names, stop) = (config.clone(), names.clone(), stop.clone());
         let mut sim = SimDrive::new(&robot, cfg.home, cfg.controller).unwrap();
         std::thread::spawn(move || {
+            if rt {
+                let g = cdpr_rt::rt::apply(&RtRequest {
+                    priority: 70,
+                    cpu: Some(0),
+                });
+                println!("drive thread real-time request: {g:?}");
+            }
             let node = node("bench-drive", &config).unwrap();
             let ports = DrivePorts::open(&node, &names).unwrap();
             let mut setpoint: Option<DriveSetpoint> = None;
@@ -100,6 +115,13 @@ fn run(config: &Config, secs: f64, spin: bool, robot_name: &str) -> Run {
     };
 
     // The core, on this thread.
+    if rt {
+        let g = cdpr_rt::rt::apply(&RtRequest {
+            priority: 80,
+            cpu: Some(1),
+        });
+        println!("core thread real-time request: {g:?}");
+    }
     let node = node("bench-core", config).unwrap();
     let ports = CorePorts::open(&node, &names).unwrap();
     let mut tick = CoreTick::new(&robot, cfg);
@@ -159,17 +181,83 @@ fn run(config: &Config, secs: f64, spin: bool, robot_name: &str) -> Run {
     }
 }
 
+/// The baseline no loop can beat: one thread (SCHED_FIFO 80 on CPU 1 when `rt`) doing
+/// nothing but read the clock for `secs`, counting the gaps between consecutive reads. A
+/// gap is time the thread did not run at all (preempted, or the vCPU descheduled by the
+/// hypervisor): a tick overlapping a gap of 1 ms overruns whatever the loop does. Also
+/// the machine's steal time over the same interval (`/proc/stat`, in USER_HZ ticks).
+fn stall_baseline(secs: f64, rt: bool) {
+    if rt {
+        let g = cdpr_rt::rt::apply(&RtRequest {
+            priority: 80,
+            cpu: Some(1),
+        });
+        println!("stall baseline thread real-time request: {g:?}");
+    }
+    let steal0 = steal_ticks();
+    let t0 = Instant::now();
+    let end = t0 + Duration::from_secs_f64(secs);
+    let mut last = t0;
+    let (mut over_50us, mut over_200us, mut over_1ms, mut max) = (0u64, 0u64, 0u64, Duration::ZERO);
+    loop {
+        let now = Instant::now();
+        let gap = now - last;
+        last = now;
+        if gap > Duration::from_micros(50) {
+            over_50us += 1;
+            if gap > Duration::from_micros(200) {
+                over_200us += 1;
+            }
+            if gap > Duration::from_millis(1) {
+                over_1ms += 1;
+            }
+            max = max.max(gap);
+        }
+        if now >= end {
+            break;
+        }
+    }
+    let steal = steal_ticks().zip(steal0).map(|(a, b)| a.saturating_sub(b));
+    println!(
+        "\nmode stall{} (baseline: a thread that only reads the clock, {secs} s): gaps > 50 µs: {over_50us}, > 200 µs: {over_200us}, > 1 ms: {over_1ms}, longest {:.0} µs; steal time {}",
+        if rt { "-rt" } else { "" },
+        max.as_secs_f64() * 1e6,
+        steal.map_or("unknown".to_string(), |t| format!("{t} ticks of 10 ms"))
+    );
+}
+
+/// Total steal time of all CPUs from `/proc/stat` (USER_HZ ticks), if readable.
+fn steal_ticks() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/stat").ok()?;
+    let cpu = text.lines().next()?;
+    cpu.split_whitespace().nth(8)?.parse().ok()
+}
+
 fn main() {
     let secs = common::env_secs("CDPR_JITTER_SECS", 60.0);
     let modes = std::env::var("CDPR_JITTER_MODES").unwrap_or_else(|_| "sleep,spin".into());
     let config = cdpr_rt::msgs::isolated_config("bench_jitter").unwrap();
     for mode in modes.split(',') {
-        let spin = match mode {
+        let (base, rt) = match mode.strip_suffix("-rt") {
+            Some(b) => (b, true),
+            None => (mode, false),
+        };
+        if base == "stall" {
+            stall_baseline(secs, rt);
+            continue;
+        }
+        let spin = match base {
             "sleep" => false,
             "spin" => true,
-            other => panic!("unknown mode {other}"),
+            other => panic!("unknown mode {other} (expected sleep, spin or stall, each optionally -rt)"),
         };
-        let mut r = run(&config, secs, spin, &format!("benchjitter{mode}"));
+        let mut r = run(
+            &config,
+            secs,
+            spin,
+            rt,
+            &format!("benchjitter{}", mode.replace('-', "")),
+        );
         let n = r.periods.len();
         let mean = r.periods.iter().sum::<u64>() as f64 / n as f64;
         let (p, j, c) = (

@@ -66,6 +66,8 @@ impl SimDrive {
                 dt: 1e-3,
                 setpoint,
                 q_measured: Vector8::zeros(),
+                sphere_orientation: None,
+                sphere_gyro: None,
             },
             &mut out,
         );
@@ -92,6 +94,15 @@ impl SimDrive {
     /// The simulated plate position (truth), F0.
     pub fn plate_position(&self) -> Vector3 {
         self.plant.last_plate().pose.p
+    }
+
+    /// The simulated plate pose and sphere orientation `0R2` (truth).
+    pub fn plate_pose(&self) -> cdpr_model::Pose {
+        self.plant.last_plate().pose
+    }
+
+    pub fn sphere_orientation(&self) -> cdpr_model::Matrix3 {
+        self.plant.wrist.state.orientation
     }
 }
 

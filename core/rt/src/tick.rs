@@ -60,7 +60,7 @@ use cdpr_model::control::{
     AnyController, CommandStatus, ControlInput, ControlOutput, Controller, ControllerKind,
 };
 use cdpr_model::kinetostatics::{forward, ForwardOptions, ForwardSolution, Guess};
-use cdpr_model::rotation::theta_e;
+use cdpr_model::rotation::{exp_so3, theta_e};
 use cdpr_model::safety::{Decision, Safety, SafetyConfig, SafetyState as ModelState};
 use cdpr_model::shaping::{ShapeLimits, Shaper};
 use cdpr_model::tension::{Method, Mode, TensionSolver};
@@ -254,6 +254,10 @@ pub struct CoreTick {
     estimate: Option<ForwardSolution>,
     sphere_rate: Option<Vector3>,
     tilt_measured: Option<f64>,
+    /// The sphere orientation the shaped rates add up to (`0R2` target, from the identity at
+    /// start): what the task law aims the sphere at, so that it follows the operator's
+    /// rates without drifting.
+    sphere_target: Matrix3,
     /// Clock and statistics.
     last_now: Option<u64>,
     started: bool,
@@ -295,6 +299,7 @@ impl CoreTick {
             estimate: None,
             sphere_rate: None,
             tilt_measured: None,
+            sphere_target: Matrix3::identity(),
             last_now: None,
             started: false,
             overruns: 0,
@@ -333,6 +338,8 @@ impl CoreTick {
             dt: self.cfg.period_ns as f64 * 1e-9,
             setpoint: self.setpoint(0.0),
             q_measured: Vector8::zeros(),
+            sphere_orientation: None,
+            sphere_gyro: None,
         };
         self.controller.step(&input, &mut self.control);
     }
@@ -361,6 +368,7 @@ impl CoreTick {
                 plate_position: self.shaper.position,
                 plate_velocity: self.shaper.velocity,
                 sphere_omega: self.shaper.sphere_rate,
+                sphere_orientation_target: self.sphere_target,
                 ..*sp
             };
         }
@@ -373,7 +381,7 @@ impl CoreTick {
             plate_orientation: Matrix3::identity(),
             sphere_omega: self.shaper.sphere_rate,
             sphere_omega_dot: Vector3::zeros(),
-            sphere_orientation_target: Matrix3::identity(),
+            sphere_orientation_target: self.sphere_target,
             on_support: false,
         }
     }
@@ -481,6 +489,8 @@ impl CoreTick {
 
         let enable = decision != Decision::Hold;
         if decision != Decision::Hold {
+            // The shaped rate holds over the tick: its exact rotation.
+            self.sphere_target = exp_so3(&(self.shaper.sphere_rate * dt)) * self.sphere_target;
             let input = ControlInput {
                 dt,
                 setpoint: self.setpoint(now_ns as f64 * 1e-9),
@@ -488,6 +498,13 @@ impl CoreTick {
                     .feedback
                     .map(|f| Vector8::from_column_slice(&f.motor_positions) - self.q_offset)
                     .unwrap_or_else(Vector8::zeros),
+                // Validated on receipt (finite, unit within the drive limits).
+                sphere_orientation: self
+                    .feedback
+                    .and_then(|f| f.imu_orientation().map(crate::convert::matrix_of)),
+                sphere_gyro: self
+                    .feedback
+                    .and_then(|f| f.imu_gyro().map(|g| Vector3::from(*g))),
             };
             self.controller.step(&input, &mut self.control);
         }

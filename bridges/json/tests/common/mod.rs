@@ -149,6 +149,18 @@ pub fn example(name: &str) -> Value {
             exit_points: [[0.0, 0.0, 3.0]; 8],
         }),
         "ErrorReply" => value(&ErrorReply::from(&decode::<HoldCommand>(b"{}").unwrap_err())),
+        "PlayerRequest" => json!({"action": "seek", "seconds": 2.5, "rate": 1.0}),
+        "PlayerReply" => value(&cdpr_json::PlayerReply {
+            robot: "creator".into(),
+            position_s: 1.25,
+            duration_s: 60.0,
+            rate: 2.0,
+            paused: true,
+            looped: false,
+            passes: 1,
+            telemetry_published: 1250,
+            events_published: 3,
+        }),
         other => panic!("no example for schema {other}; add one to tests/common/mod.rs"),
     }
 }
@@ -178,6 +190,8 @@ pub fn decode_as(name: &str, bytes: &[u8]) -> Result<(), DecodeError> {
         "StatusReply" => d::<StatusReply>(bytes),
         "ConfigReply" => d::<ConfigReply>(bytes),
         "ErrorReply" => d::<ErrorReply>(bytes),
+        "PlayerRequest" => d::<cdpr_json::PlayerRequest>(bytes),
+        "PlayerReply" => d::<cdpr_json::PlayerReply>(bytes),
         other => panic!("no decoder for schema {other}; add one to tests/common/mod.rs"),
     }
 }

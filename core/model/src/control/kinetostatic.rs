@@ -17,8 +17,8 @@
 //! command is held and the tick is flagged ([`CommandStatus::Held`]) rather than sending
 //! lengths the model says cannot be in equilibrium.
 
-use super::WheelIntegrator;
-use super::{command_at, support_pose, wheel_rates, CommandStatus, ControlInput, ControlOutput, Controller};
+use super::{support_pose, wheel_rates, write_command, Command, EquilibriumTrack, WheelIntegrator};
+use super::{CommandStatus, ControlInput, ControlOutput, Controller};
 use crate::kinematics::Pose;
 use crate::kinetostatics::{inverse, InverseOptions, InverseSolution};
 use crate::robot::Robot;
@@ -35,10 +35,8 @@ pub struct KinetostaticController {
     /// predictor step, second-order close along a smooth path, which saves SQP iterations).
     /// Default on.
     pub predict: bool,
-    /// The last feasible inverse solution: the warm start and what is held on failure.
-    last_feasible: Option<InverseSolution>,
-    /// The solution of the tick before, when both ticks were feasible (for the predictor).
-    prev_feasible: Option<InverseSolution>,
+    /// The last feasible inverse solutions: the warm start and what is held on failure.
+    track: EquilibriumTrack,
     /// Orientation commanded on the previous tick, for the plate rate.
     prev_r: Option<Matrix3>,
     wheels: WheelIntegrator,
@@ -51,8 +49,7 @@ impl KinetostaticController {
             robot: robot.clone(),
             options: InverseOptions::default(),
             predict: true,
-            last_feasible: None,
-            prev_feasible: None,
+            track: EquilibriumTrack::default(),
             prev_r: None,
             wheels: WheelIntegrator::new(),
         }
@@ -60,21 +57,7 @@ impl KinetostaticController {
 
     /// The last feasible inverse solution (the pose being commanded or held).
     pub fn last_feasible(&self) -> Option<&InverseSolution> {
-        self.last_feasible.as_ref()
-    }
-
-    /// `2 z_k − z_{k−1}` for the rotation vector, tensions and multipliers of the last two
-    /// solutions, when both came from consecutive ticks with the same status.
-    fn predicted(&self) -> Option<InverseSolution> {
-        let (a, b) = (self.prev_feasible?, self.last_feasible?);
-        if !self.predict || a.status != b.status {
-            return None;
-        }
-        let mut g = b;
-        g.rotation = b.rotation * 2.0 - a.rotation;
-        g.tensions = b.tensions * 2.0 - a.tensions;
-        g.multipliers = b.multipliers * 2.0 - a.multipliers;
-        Some(g)
+        self.track.last.as_ref()
     }
 }
 
@@ -86,50 +69,20 @@ impl Controller for KinetostaticController {
         let mut iterations = 0;
         // The pose to command, the velocity of its origin, and how it came about.
         let (pose, v, status) = if sp.on_support {
-            self.prev_feasible = None;
+            self.track.prev = None;
             (support_pose(sp), zero, CommandStatus::OnSupport)
         } else {
             let p = &sp.plate_position;
-            let phi = &self.wheels.phi;
-            let predicted = self.predicted();
-            let mut inv = match predicted {
-                // A predicted start that fails is retried from the last solution (with the
-                // restarts), so prediction never costs a solution.
-                Some(pred) => {
-                    let quick = InverseOptions {
-                        restarts: false,
-                        ..self.options
-                    };
-                    inverse(&self.robot, p, &zero, phi, Some(&pred), &quick)
-                }
-                None => inverse(
-                    &self.robot,
-                    p,
-                    &zero,
-                    phi,
-                    self.last_feasible.as_ref(),
-                    &self.options,
-                ),
-            };
-            iterations = inv.iterations;
-            if !inv.feasible && predicted.is_some() {
-                inv = inverse(
-                    &self.robot,
-                    p,
-                    &zero,
-                    phi,
-                    self.last_feasible.as_ref(),
-                    &self.options,
-                );
-                iterations += inv.iterations;
-            }
+            let phi = self.wheels.phi;
+            let (inv, it) = self.track.solve(self.predict, &self.options, |guess, opts| {
+                inverse(&self.robot, p, &zero, &phi, guess, opts)
+            });
+            iterations = it;
+            let held = self.track.record(&inv).copied();
             if inv.feasible {
                 stable = self.options.stability.then_some(inv.stability.stable);
-                self.prev_feasible = self.last_feasible;
-                self.last_feasible = Some(inv);
                 (inv.pose, sp.plate_velocity, CommandStatus::Ok)
-            } else if let Some(held) = &self.last_feasible {
-                self.prev_feasible = None;
+            } else if let Some(held) = held {
                 (held.pose, zero, CommandStatus::Held)
             } else {
                 (
@@ -148,29 +101,16 @@ impl Controller for KinetostaticController {
         self.prev_r = Some(pose.r);
         let phi_dot = wheel_rates(&self.robot, &pose.r, &sp.sphere_omega, &plate_omega);
         self.wheels.advance(phi_dot, input.dt);
-        match command_at(
-            &self.robot,
-            &pose,
-            &self.wheels.phi,
-            &v,
-            &plate_omega,
-            &sp.sphere_omega,
-        ) {
-            Some((q, q_dot)) => {
-                out.q_cmd = q;
-                out.q_dot_ff = q_dot;
-                out.pose = pose;
-                out.status = status;
-            }
-            None => {
-                out.q_dot_ff.fill(0.0);
-                out.status = CommandStatus::Invalid;
-            }
-        }
-        out.phi = self.wheels.phi;
-        out.phi_dot = phi_dot;
-        out.plate_omega = plate_omega;
-        out.stable = stable;
-        out.iterations = iterations;
+        let cmd = Command {
+            pose,
+            status,
+            v,
+            plate_omega,
+            sphere_omega: sp.sphere_omega,
+            phi_dot,
+            stable,
+            iterations,
+        };
+        write_command(&self.robot, &self.wheels.phi, &cmd, out);
     }
 }

@@ -26,13 +26,16 @@
 
 mod kinetostatic;
 mod plain;
+mod task;
 #[cfg(test)]
 mod tests;
 
 pub use kinetostatic::KinetostaticController;
 pub use plain::PlainController;
+pub use task::TaskController;
 
 use crate::kinematics::Pose;
+use crate::kinetostatics::{InverseOptions, InverseSolution};
 use crate::robot::Robot;
 use crate::trajectory::Setpoint;
 use crate::{Matrix3, Vector3, Vector8};
@@ -51,6 +54,13 @@ pub struct ControlInput {
     /// drives close the position loops) and do not read them; they are part of the
     /// signature so a feedback law fits the same slot.
     pub q_measured: Vector8,
+    /// The sphere's orientation `0R2` as last measured (the IMU's estimate), when there is
+    /// one. Only the task law reads it, to close the loop on the sphere's absolute
+    /// orientation; the other laws are feedforward.
+    pub sphere_orientation: Option<Matrix3>,
+    /// The IMU's gyro (F2, rad/s) of the same sample: smooth where the orientation estimate
+    /// jitters, biased where it is not, so the task law fuses the two.
+    pub sphere_gyro: Option<Vector3>,
 }
 
 /// How a tick's command came about.
@@ -135,16 +145,24 @@ pub enum ControllerKind {
     Plain,
     /// Inverse kinetostatics: the least-tilt equilibrium and plate-rotation compensation.
     Kinetostatic,
+    /// End-effector task control: the equilibrium that puts the sphere centre on the
+    /// command, and wheel increments that land the sphere's absolute orientation on target.
+    Task,
 }
 
 impl ControllerKind {
-    pub const ALL: [ControllerKind; 2] = [ControllerKind::Plain, ControllerKind::Kinetostatic];
+    pub const ALL: [ControllerKind; 3] = [
+        ControllerKind::Plain,
+        ControllerKind::Kinetostatic,
+        ControllerKind::Task,
+    ];
 
     /// The command-line spelling.
     pub fn as_str(self) -> &'static str {
         match self {
             ControllerKind::Plain => "plain",
             ControllerKind::Kinetostatic => "kinetostatic",
+            ControllerKind::Task => "task",
         }
     }
 }
@@ -157,7 +175,7 @@ impl fmt::Display for ControllerKind {
 
 /// An unknown spelling of a [`ControllerKind`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown controller `{0}` (expected one of: plain, kinetostatic)")]
+#[error("unknown controller `{0}` (expected one of: plain, kinetostatic, task)")]
 pub struct ParseControllerError(String);
 
 impl FromStr for ControllerKind {
@@ -178,6 +196,7 @@ impl FromStr for ControllerKind {
 pub enum AnyController {
     Plain(PlainController),
     Kinetostatic(KinetostaticController),
+    Task(TaskController),
 }
 
 impl AnyController {
@@ -186,13 +205,21 @@ impl AnyController {
         match kind {
             ControllerKind::Plain => AnyController::Plain(PlainController::new(robot)),
             ControllerKind::Kinetostatic => AnyController::Kinetostatic(KinetostaticController::new(robot)),
+            ControllerKind::Task => AnyController::Task(TaskController::new(robot)),
         }
+    }
+
+    /// Whether the law reads the measurements of [`ControlInput`] (the task law closes the
+    /// loop on the sphere's orientation), so it cannot be run ahead of the plant.
+    pub fn reads_feedback(&self) -> bool {
+        matches!(self, AnyController::Task(_))
     }
 
     pub fn kind(&self) -> ControllerKind {
         match self {
             AnyController::Plain(_) => ControllerKind::Plain,
             AnyController::Kinetostatic(_) => ControllerKind::Kinetostatic,
+            AnyController::Task(_) => ControllerKind::Task,
         }
     }
 }
@@ -202,6 +229,7 @@ impl Controller for AnyController {
         match self {
             AnyController::Plain(c) => c.step(input, out),
             AnyController::Kinetostatic(c) => c.step(input, out),
+            AnyController::Task(c) => c.step(input, out),
         }
     }
 }
@@ -232,6 +260,111 @@ impl WheelIntegrator {
         self.phi_dot = phi_dot;
         self.started = true;
     }
+}
+
+/// What the two equilibrium laws keep between ticks: the last feasible inverse solution
+/// (the warm start, and what is held when a tick finds none) and the one of the tick before
+/// when both were feasible (for the predictor).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct EquilibriumTrack {
+    pub last: Option<InverseSolution>,
+    pub prev: Option<InverseSolution>,
+}
+
+impl EquilibriumTrack {
+    /// `2 z_k − z_{k−1}` for the rotation vector, tensions and multipliers of the last two
+    /// solutions, when both came from consecutive ticks with the same status: a predictor
+    /// step, second-order close along a smooth path, which saves SQP iterations.
+    fn predicted(&self) -> Option<InverseSolution> {
+        let (a, b) = (self.prev?, self.last?);
+        if a.status != b.status {
+            return None;
+        }
+        let mut g = b;
+        g.rotation = b.rotation * 2.0 - a.rotation;
+        g.tensions = b.tensions * 2.0 - a.tensions;
+        g.multipliers = b.multipliers * 2.0 - a.multipliers;
+        Some(g)
+    }
+
+    /// One tick's solve by `solve(guess, options)`: from the predicted start without
+    /// restarts first (when `predict`), and, if that fails, from the last solution with
+    /// `options` (restarts included), so prediction never costs a solution. Returns the
+    /// solution and the iterations spent.
+    pub fn solve(
+        &self,
+        predict: bool,
+        options: &InverseOptions,
+        solve: impl Fn(Option<&InverseSolution>, &InverseOptions) -> InverseSolution,
+    ) -> (InverseSolution, usize) {
+        let predicted = self.predicted().filter(|_| predict);
+        let mut inv = match &predicted {
+            Some(pred) => solve(
+                Some(pred),
+                &InverseOptions {
+                    restarts: false,
+                    ..*options
+                },
+            ),
+            None => solve(self.last.as_ref(), options),
+        };
+        let mut iterations = inv.iterations;
+        if !inv.feasible && predicted.is_some() {
+            inv = solve(self.last.as_ref(), options);
+            iterations += inv.iterations;
+        }
+        (inv, iterations)
+    }
+
+    /// Records a tick's solution: a feasible one extends the track; otherwise the predictor
+    /// chain breaks and the last feasible solution (if any) is returned, to be held.
+    pub fn record(&mut self, inv: &InverseSolution) -> Option<&InverseSolution> {
+        if inv.feasible {
+            self.prev = self.last;
+            self.last = Some(*inv);
+        } else {
+            self.prev = None;
+        }
+        self.last.as_ref()
+    }
+}
+
+/// A tick's command before it is turned into motor coordinates by [`write_command`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Command {
+    pub pose: Pose,
+    pub status: CommandStatus,
+    /// Velocity of the plate origin, the plate's and the sphere's absolute angular
+    /// velocity (F0), and the wheel rates.
+    pub v: Vector3,
+    pub plate_omega: Vector3,
+    pub sphere_omega: Vector3,
+    pub phi_dot: Vector3,
+    pub stable: Option<bool>,
+    pub iterations: usize,
+}
+
+/// Fills `out` with `cmd` at wheel angles `phi`: `q` and `q̇` at the pose, or, when the pose
+/// cannot be evaluated, the previous `q` kept (velocity feedforward zeroed) and the tick
+/// flagged [`CommandStatus::Invalid`].
+pub(crate) fn write_command(robot: &Robot, phi: &Vector3, cmd: &Command, out: &mut ControlOutput) {
+    match command_at(robot, &cmd.pose, phi, &cmd.v, &cmd.plate_omega, &cmd.sphere_omega) {
+        Some((q, q_dot)) => {
+            out.q_cmd = q;
+            out.q_dot_ff = q_dot;
+            out.pose = cmd.pose;
+            out.status = cmd.status;
+        }
+        None => {
+            out.q_dot_ff.fill(0.0);
+            out.status = CommandStatus::Invalid;
+        }
+    }
+    out.phi = *phi;
+    out.phi_dot = cmd.phi_dot;
+    out.plate_omega = cmd.plate_omega;
+    out.stable = cmd.stable;
+    out.iterations = cmd.iterations;
 }
 
 /// Wheel rates for an absolute sphere rate `omega` (F0) on a plate at orientation `r` that

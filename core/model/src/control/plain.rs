@@ -7,7 +7,9 @@
 //! the paper reports; this law exists to reproduce them.
 
 use super::WheelIntegrator;
-use super::{command_at, support_pose, wheel_rates, CommandStatus, ControlInput, ControlOutput, Controller};
+use super::{
+    support_pose, wheel_rates, write_command, Command, CommandStatus, ControlInput, ControlOutput, Controller,
+};
 use crate::kinematics::Pose;
 use crate::robot::Robot;
 use crate::Vector3;
@@ -41,22 +43,16 @@ impl Controller for PlainController {
         let phi_dot = wheel_rates(&self.robot, &pose.r, &sp.sphere_omega, &zero);
         self.wheels.advance(phi_dot, input.dt);
         let v = if sp.on_support { zero } else { sp.plate_velocity };
-        match command_at(&self.robot, &pose, &self.wheels.phi, &v, &zero, &sp.sphere_omega) {
-            Some((q, q_dot)) => {
-                out.q_cmd = q;
-                out.q_dot_ff = q_dot;
-                out.pose = pose;
-                out.status = status;
-            }
-            None => {
-                out.q_dot_ff.fill(0.0);
-                out.status = CommandStatus::Invalid;
-            }
-        }
-        out.phi = self.wheels.phi;
-        out.phi_dot = phi_dot;
-        out.plate_omega = zero;
-        out.stable = None;
-        out.iterations = 0;
+        let cmd = Command {
+            pose,
+            status,
+            v,
+            plate_omega: zero,
+            sphere_omega: sp.sphere_omega,
+            phi_dot,
+            stable: None,
+            iterations: 0,
+        };
+        write_command(&self.robot, &self.wheels.phi, &cmd, out);
     }
 }

@@ -31,6 +31,8 @@ fn drive(
             dt: 1.0 / rate,
             setpoint: sp,
             q_measured: out.q_cmd,
+            sphere_orientation: None,
+            sphere_gyro: None,
         };
         c.step(&input, &mut out);
         f(&sp, &out);
@@ -190,6 +192,8 @@ fn kinetostatic_holds_the_last_feasible_pose_where_nothing_balances() {
             dt: 0.5,
             setpoint: tr.sample(t),
             q_measured: Vector8::zeros(),
+            sphere_orientation: None,
+            sphere_gyro: None,
         };
         c.step(&input, out);
     };

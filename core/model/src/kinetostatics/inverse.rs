@@ -81,7 +81,7 @@ pub enum InverseStatus {
 /// The solution of inverse kinetostatics.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InverseSolution {
-    /// `p = p_d`, `R = exp(rotation)`.
+    /// `p = p_d` (or `x_d - R c_s` for [`inverse_sphere_center`]), `R = exp(rotation)`.
     pub pose: Pose,
     /// Rotation vector of `R` (F0, rad): axis times angle.
     pub rotation: Vector3,
@@ -128,12 +128,45 @@ pub fn inverse(
     guess: Option<&InverseSolution>,
     opts: &InverseOptions,
 ) -> InverseSolution {
+    solve(robot, p_d, None, m_ext, phi, guess, opts)
+}
+
+/// Inverse kinetostatics for the end-effector: the least-tilt equilibrium that puts the
+/// *sphere centre* O2 at `x_d` (F0). The plate origin then depends on the orientation,
+/// `O1 = x_d - R c_s` with `c_s` the sphere centre in F1, and is solved together with it
+/// (the rotation derivative of every equilibrium row includes the moving origin), so the
+/// result is exact rather than a fixed point of plate-origin solves. `pose.p` is O1.
+pub fn inverse_sphere_center(
+    robot: &Robot,
+    x_d: &Vector3,
+    m_ext: &Vector3,
+    phi: &Vector3,
+    guess: Option<&InverseSolution>,
+    opts: &InverseOptions,
+) -> InverseSolution {
+    let c_s = robot.wrist.params.center;
+    solve(robot, x_d, Some(c_s), m_ext, phi, guess, opts)
+}
+
+/// The shared solve: `point = None` holds the plate origin at `target`, `Some(c)` the plate
+/// point `c` (F1).
+fn solve(
+    robot: &Robot,
+    target: &Vector3,
+    point: Option<Vector3>,
+    m_ext: &Vector3,
+    phi: &Vector3,
+    guess: Option<&InverseSolution>,
+    opts: &InverseOptions,
+) -> InverseSolution {
+    let p_d = target;
     let sc = Scales::of(robot);
     let pb = Problem {
         robot,
         sc,
         rs: row_scales(&sc),
         p: *p_d,
+        point,
         m_ext: *m_ext,
         lo: robot.t_min / sc.force,
         hi: robot.t_max / sc.force,
@@ -156,15 +189,7 @@ pub fn inverse(
         );
     }
     let cold = |th: Vector3| {
-        let g = Guess::from_pose(
-            robot,
-            &Pose {
-                p: *p_d,
-                r: exp_so3(&th),
-            },
-            phi,
-            m_ext,
-        );
+        let g = Guess::from_pose(robot, &pb.pose(&th), phi, m_ext);
         Start {
             th,
             s: g.tensions / sc.force,
@@ -375,7 +400,7 @@ fn finish(
     opts: &InverseOptions,
 ) -> InverseSolution {
     let r = gram_schmidt(&exp_so3(&th));
-    let pose = Pose { p: pb.p, r };
+    let pose = pb.pose_of(r);
     let t = s * pb.sc.force;
     let (residual, q, g_max) = match pb.robot.eval(&pose, &pb.m_ext) {
         Ok(ev) => {

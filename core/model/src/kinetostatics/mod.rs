@@ -44,10 +44,13 @@ mod tests;
 mod tests_inverse;
 #[cfg(test)]
 mod tests_props;
+#[cfg(test)]
+mod tests_task;
 
 pub use forward::{forward, forward_cold, ForwardOptions, ForwardSolution, ForwardStatus, Guess};
 pub use inverse::{
-    equilibrium_report, inverse, EquilibriumReport, InverseOptions, InverseSolution, InverseStatus,
+    equilibrium_report, inverse, inverse_sphere_center, EquilibriumReport, InverseOptions, InverseSolution,
+    InverseStatus,
 };
 pub use stability::Stability;
 pub use system::{forward_jacobian, forward_residual, Matrix17, Vector17};

@@ -68,26 +68,53 @@ pub(super) struct Problem<'a> {
     pub robot: &'a Robot,
     pub sc: Scales,
     pub rs: Vector9,
+    /// The point held fixed in F0: the plate origin O1, or with `point` the plate point
+    /// `point` (F1) itself, e.g. the sphere centre.
     pub p: Vector3,
+    /// `Some(c)`: `p` is where the plate point `c` (F1) must be, so the plate origin moves
+    /// with the orientation, `O1 = p - R c` (the end-effector task). `None`: `O1 = p`.
+    pub point: Option<Vector3>,
     pub m_ext: Vector3,
     pub lo: f64,
     pub hi: f64,
 }
 
 impl Problem<'_> {
+    /// The plate pose at rotation vector `th`.
+    pub fn pose(&self, th: &Vector3) -> Pose {
+        let r = exp_so3(th);
+        self.pose_of(r)
+    }
+
+    pub fn pose_of(&self, r: Matrix3) -> Pose {
+        match self.point {
+            Some(c) => Pose { p: self.p - r * c, r },
+            None => Pose { p: self.p, r },
+        }
+    }
+
+    /// `d O1 / d theta` (spatial rotation increment): `O1 = p - R c` moves by
+    /// `-(dtheta × R c) = [R c]× dtheta`; zero when the origin itself is held.
+    fn origin_rate(&self, r: &Matrix3) -> Matrix3 {
+        self.point.map_or(Matrix3::zeros(), |c| skew(&(r * c)))
+    }
+
     pub fn lin(&self, th: &Vector3, s: &Vector8) -> Option<Lin> {
         let r = exp_so3(th);
-        let c = self.robot.cables(&Pose { p: self.p, r }).ok()?;
+        let c = self.robot.cables(&self.pose_of(r)).ok()?;
         let t = s * self.sc.force;
         let eq = equilibrium(self.robot, &c, &r, &t, &self.m_ext);
         let jl = left_jacobian(th);
+        let dp = self.origin_rate(&r);
+        // Total rotation derivative: the direct one plus the one through the moving origin.
+        let d_rot = eq.d_pose.fixed_view::<9, 3>(0, 3) + eq.d_pose.fixed_view::<9, 3>(0, 0) * dp;
         let mut gth = Matrix9x3::zeros();
         let mut gt = Matrix9x8::zeros();
         let mut g = Vector9::zeros();
         for k in 0..9 {
             g[k] = eq.e[k] / self.rs[k];
             for j in 0..3 {
-                gth[(k, j)] = eq.d_pose[(k, 3 + j)] / self.rs[k];
+                gth[(k, j)] = d_rot[(k, j)] / self.rs[k];
             }
         }
         let gth = gth * jl;
@@ -132,11 +159,13 @@ impl Problem<'_> {
         let sym = (sym + sym.transpose()) * 0.5;
         h.fixed_view_mut::<3, 3>(0, 0).copy_from(&sym);
         let (lf, lm) = (lam.fixed_rows::<3>(0), lam.fixed_rows::<3>(3));
+        let dp = self.origin_rate(&exp_so3(th));
         let mut cross = Matrix3x8::zeros();
         for i in 0..N_CABLES {
             let b = cable_blocks(&lin.cables, i);
-            let col =
-                lin.jl.transpose() * (b.du_dth.transpose() * lf + b.dm_dth.transpose() * lm / self.sc.len);
+            let du = b.du_dth + b.du_dp * dp;
+            let dm = b.dm_dth + b.dm_dp * dp;
+            let col = lin.jl.transpose() * (du.transpose() * lf + dm.transpose() * lm / self.sc.len);
             cross.set_column(i, &col);
         }
         h.fixed_view_mut::<3, 8>(0, 3).copy_from(&cross);

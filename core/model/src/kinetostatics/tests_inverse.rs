@@ -16,6 +16,7 @@ fn problem<'a>(robot: &'a Robot, p: &Vector3, m: &Vector3) -> Problem<'a> {
         sc,
         rs: row_scales(&sc),
         p: *p,
+        point: None,
         m_ext: *m,
         lo: robot.t_min / sc.force,
         hi: robot.t_max / sc.force,
@@ -24,7 +25,7 @@ fn problem<'a>(robot: &'a Robot, p: &Vector3, m: &Vector3) -> Problem<'a> {
 
 /// Forward kinetostatics from the inverse solution's `q` returns the inverse solution:
 /// warm-started a little off (no fallback), and from the cold start.
-fn assert_round_trip(robot: &Robot, inv: &InverseSolution, m: &Vector3) {
+pub(super) fn assert_round_trip(robot: &Robot, inv: &InverseSolution, m: &Vector3) {
     let mg = robot.mass * robot.gravity;
     let mut g = guess_of(inv);
     g.pose.p += Vector3::new(0.003, 0.002, -0.002);
@@ -128,7 +129,7 @@ fn round_trip_with_a_sphere_moment() {
 
 /// Returns the equilibrium nearest `th` along `dir` (solving for the step along `dir` and the
 /// tensions, bounds ignored), by Newton on the nine rows: 9 unknowns, 9 equations.
-fn project(pb: &Problem, th: &Vector3, s0: &Vector8, dir: &Vector3) -> Option<(Vector3, Vector8)> {
+pub(super) fn project(pb: &Problem, th: &Vector3, s0: &Vector8, dir: &Vector3) -> Option<(Vector3, Vector8)> {
     let (mut sigma, mut s) = (0.0, *s0);
     for _ in 0..30 {
         let t = th + dir * sigma;
@@ -219,7 +220,7 @@ fn least_tilt_is_a_local_minimum_on_the_family_of_equilibria() {
 }
 
 /// Unit left null vector of a 9×8 matrix of full column rank.
-fn null_vector(gt: &SMatrix<f64, 9, 8>) -> SVector<f64, 9> {
+pub(super) fn null_vector(gt: &SMatrix<f64, 9, 8>) -> SVector<f64, 9> {
     let q = gt.qr().q();
     let p = SMatrix::<f64, 9, 9>::identity() - q * q.transpose();
     let k = (0..9)

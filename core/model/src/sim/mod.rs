@@ -48,6 +48,8 @@ mod tests;
 mod tests_plant;
 #[cfg(test)]
 mod tests_sim;
+#[cfg(test)]
+mod tests_task;
 
 pub use contact::{solve as solve_contacts, ContactSolution};
 pub use imu::{Imu, ImuSample, ImuState, ImuTruth, IMU_STREAM};

@@ -182,6 +182,11 @@ impl<P: PlateModel> Plant<P> {
         })
     }
 
+    /// The sphere centre O2 in F1.
+    pub fn sphere_center(&self) -> Vector3 {
+        self.sphere_center
+    }
+
     /// What the plate model said at the last step (or at construction).
     pub fn last_plate(&self) -> &PlateSolution {
         &self.last

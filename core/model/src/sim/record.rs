@@ -46,10 +46,15 @@ pub struct Tick {
     /// Whether the plate's equilibrium is stable, and the commanded one (when known).
     pub plate_stable: Option<bool>,
     pub command_stable: Option<bool>,
+    /// The sphere centre O2 in the plant minus the commanded one, `p_des + R_ref c_s` (F0,
+    /// m): the end-effector's position error, measured the same way for every law.
+    pub center_error: Vector3,
+    /// Angle between the sphere's true orientation `0R2` and the trajectory's target (rad).
+    pub orientation_error: f64,
 }
 
 /// Number of columns of [`Tick::values`].
-pub const N_COLUMNS: usize = 55;
+pub const N_COLUMNS: usize = 59;
 
 impl Tick {
     /// Column names of [`Tick::values`], in order (the CSV header).
@@ -109,6 +114,10 @@ impl Tick {
         "command_status",
         "plate_stable",
         "command_stable",
+        "center_error_x",
+        "center_error_y",
+        "center_error_z",
+        "orientation_error",
     ];
 
     /// Number of slack cables.
@@ -149,6 +158,8 @@ impl Tick {
         let flag = |b: Option<bool>| b.map_or(f64::NAN, |b| f64::from(u8::from(b)));
         put(flag(self.plate_stable));
         put(flag(self.command_stable));
+        self.center_error.iter().for_each(|&x| put(x));
+        put(self.orientation_error);
         debug_assert_eq!(i, N_COLUMNS);
         v
     }
@@ -192,6 +203,12 @@ pub struct SimSummary {
     pub invalid_commands: usize,
     /// Ticks where at least one omni-wheel contact slipped.
     pub slip_ticks: usize,
+    /// Sphere-centre position error `|O2 − x_cmd|`: max and RMS over the ticks (m).
+    pub center_error_max: f64,
+    pub center_error_rms: f64,
+    /// Sphere absolute orientation error (angle to the target): max and RMS (rad).
+    pub orientation_error_max: f64,
+    pub orientation_error_rms: f64,
 }
 
 /// Accumulates a [`SimSummary`] tick by tick (no allocation).
@@ -199,6 +216,9 @@ pub struct SimSummary {
 pub struct SummaryAccumulator {
     s: SimSummary,
     sq: Vector3,
+    /// Sums of squares of the centre and orientation errors.
+    sq_center: f64,
+    sq_orientation: f64,
     prev_slack: [bool; N_CABLES],
     t_min: f64,
     t_max: f64,
@@ -226,8 +246,14 @@ impl SummaryAccumulator {
                 held_commands: 0,
                 invalid_commands: 0,
                 slip_ticks: 0,
+                center_error_max: 0.0,
+                center_error_rms: 0.0,
+                orientation_error_max: 0.0,
+                orientation_error_rms: 0.0,
             },
             sq: Vector3::zeros(),
+            sq_center: 0.0,
+            sq_orientation: 0.0,
             prev_slack: [false; N_CABLES],
             t_min,
             t_max,
@@ -248,6 +274,16 @@ impl SummaryAccumulator {
             }
             self.sq[a] += ea * ea;
         }
+        let ec = k.center_error.norm();
+        if ec > s.center_error_max || ec.is_nan() {
+            s.center_error_max = ec;
+        }
+        self.sq_center += ec * ec;
+        let eo = k.orientation_error;
+        if eo > s.orientation_error_max || eo.is_nan() {
+            s.orientation_error_max = eo;
+        }
+        self.sq_orientation += eo * eo;
         s.theta_e_max = s.theta_e_max.max(k.theta_e);
         s.theta_e_cmd_max = s.theta_e_cmd_max.max(k.theta_e_cmd);
         if let Some(t) = &k.tensions {
@@ -279,6 +315,8 @@ impl SummaryAccumulator {
         let mut s = self.s;
         let n = s.ticks.max(1) as f64;
         s.rate_error_rms = self.sq.map(|x| (x / n).sqrt());
+        s.center_error_rms = (self.sq_center / n).sqrt();
+        s.orientation_error_rms = (self.sq_orientation / n).sqrt();
         s.forward_solves = solves;
         s.forward_warm_failures = warm_failures;
         s.forward_failures = failures;

@@ -145,6 +145,8 @@ impl Simulation {
             dt,
             setpoint: sp0,
             q_measured: Vector8::zeros(),
+            sphere_orientation: None,
+            sphere_gyro: None,
         };
         let mut out = ControlOutput::at_rest(Vector8::zeros());
         controller.step(&input, &mut out);
@@ -228,8 +230,12 @@ impl Simulation {
             command: self.out.status,
             plate_stable: report.stable,
             command_stable: self.out.stable,
+            center_error: center_error(sp, &plate.pose, &plant.sphere_center()),
+            orientation_error: orientation_error(sp, &sphere.orientation),
         };
         self.acc.add(&self.tick);
+        self.input.sphere_orientation = Some(imu.orientation);
+        self.input.sphere_gyro = Some(imu.gyro);
     }
 
     /// Number of ticks a full run records, including `t = 0`: `round(duration · rate) + 1`.
@@ -259,6 +265,11 @@ impl Simulation {
     /// Everything the plant produced at the last step (`None` before the first).
     pub fn plant_output(&self) -> Option<&PlantOutput> {
         self.output.as_ref()
+    }
+
+    /// The controller, to tune its options before a run.
+    pub fn controller_mut(&mut self) -> &mut AnyController {
+        &mut self.controller
     }
 
     /// The last controller output.
@@ -305,10 +316,11 @@ impl Simulation {
     /// but as a two-stage pipeline: a second thread samples the trajectory and runs the
     /// controller for the ticks ahead while this one steps the plant, records and calls `f`.
     ///
-    /// This is exact because both laws are feedforward: a command depends on the
-    /// setpoints, the tick length and the controller's own state, never on the plant
-    /// ([`ControlInput::q_measured`] is not read by either law), so it can be computed
-    /// before the plant has run the ticks before it. The controller thread's input carries
+    /// This is exact because the plain and kinetostatic laws are feedforward: a command
+    /// depends on the setpoints, the tick length and the controller's own state, never on
+    /// the plant (neither reads the measurements of [`ControlInput`]), so it can be
+    /// computed before the plant has run the ticks before it. The task law closes a loop
+    /// on the sphere's measured orientation, so for it this is [`Simulation::run`]. The controller thread's input carries
     /// the encoder reading from the start of the run; afterwards the simulation's input,
     /// command and controller are as after [`Simulation::run`].
     ///
@@ -317,6 +329,11 @@ impl Simulation {
     pub fn run_pipelined(&mut self, mut f: impl FnMut(&Tick)) {
         if self.finished() {
             return;
+        }
+        if self.controller.reads_feedback() {
+            // The controller needs each tick's measurement before the next command: it
+            // cannot run ahead of the plant.
+            return self.run(f);
         }
         let (first, last) = (self.k + 1, self.steps);
         let ring = Ring::new(PIPELINE_DEPTH.min(last - self.k), (self.input.setpoint, self.out));
@@ -446,8 +463,12 @@ impl Back<'_> {
             command: self.out.status,
             plate_stable: report.stable,
             command_stable: self.out.stable,
+            center_error: center_error(sp, &o.plate.pose, &self.plant.sphere_center()),
+            orientation_error: orientation_error(sp, &o.sphere.orientation),
         };
         self.input.q_measured = o.q_measured;
+        self.input.sphere_orientation = Some(o.imu.orientation);
+        self.input.sphere_gyro = Some(o.imu.gyro);
         self.acc.add(self.tick);
     }
 }
@@ -473,5 +494,17 @@ fn blank_tick() -> Tick {
         command: crate::control::CommandStatus::Ok,
         plate_stable: None,
         command_stable: None,
+        center_error: Vector3::zeros(),
+        orientation_error: 0.0,
     }
+}
+
+/// The sphere centre of the plant's plate minus the commanded one, `p_des + R_ref c_s`.
+fn center_error(sp: &Setpoint, pose: &Pose, c_s: &Vector3) -> Vector3 {
+    (pose.p + pose.r * c_s) - (sp.plate_position + sp.plate_orientation * c_s)
+}
+
+/// Angle between the sphere's orientation and the trajectory's target.
+fn orientation_error(sp: &Setpoint, sphere: &Matrix3) -> f64 {
+    theta_e(&(sphere * sp.sphere_orientation_target.transpose()))
 }

@@ -327,7 +327,7 @@ fn on_the_lifting_loops_robot_the_kinetostatic_law_removes_the_tilt_mismatch() {
 
 #[test]
 fn the_pipelined_run_is_the_sequential_run_bit_for_bit() {
-    // Every shipped trajectory, both laws, both shipped robots: the two-stage pipeline
+    // Every shipped trajectory, every law, both shipped robots: the two-stage pipeline
     // (controller ahead on a second thread) must record exactly the ticks, summary, last
     // command and plant output of the one-thread run.
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -377,7 +377,7 @@ fn the_pipelined_run_is_the_sequential_run_bit_for_bit() {
             }
         }
     }
-    assert_eq!(compared, robots.len() * files.len() * 2);
+    assert_eq!(compared, robots.len() * files.len() * ControllerKind::ALL.len());
 }
 
 #[test]

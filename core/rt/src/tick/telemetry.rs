@@ -58,7 +58,10 @@ impl CoreTick {
         t.set(Telemetry::FEASIBLE, feasible);
         t.set(
             Telemetry::COMPENSATION_ACTIVE,
-            matches!(self.controller, AnyController::Kinetostatic(_)),
+            matches!(
+                self.controller,
+                AnyController::Kinetostatic(_) | AnyController::Task(_)
+            ),
         );
 
         t.sphere_rate_desired = arr3(&self.shaper.sphere_rate);

@@ -1,0 +1,179 @@
+//! `cdpr arrange --objective equilibrium` and `--plate-scale` as a user runs them, and
+//! their refusals of bad flag values.
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::Command;
+
+fn cdpr(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(args)
+        .output()
+        .expect("run cdpr")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cdpr-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const LIFTING: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/lifting-loops.toml");
+
+/// The equilibrium objective on a tiny grid and a fixed subset: ranked results, pictures,
+/// and a written config whose equilibrium workspace is the count the search reported.
+#[test]
+fn equilibrium_objective_ranks_and_the_written_config_agrees() {
+    let out = tmp("arr-eq");
+    let cfg = out.join("best.toml");
+    let o = cdpr(&[
+        "arrange",
+        "--config",
+        LIFTING,
+        "--objective",
+        "equilibrium",
+        "--max-tilt",
+        "60",
+        "--grid",
+        "1,1,1",
+        "--sample",
+        "16",
+        "--top",
+        "3",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+        "--write-config",
+        cfg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["objective"], "equilibrium");
+    assert_eq!(j["max_tilt_deg"], 60.0);
+    assert_eq!(
+        (j["searched"].as_u64(), j["examined"].as_u64()),
+        (Some(16), Some(16))
+    );
+    assert_eq!(j["points"], 8);
+    let top = j["top"].as_array().unwrap();
+    assert_eq!(top.len(), 3);
+    assert!(top[0]["n_s"].as_u64() >= top[1]["n_s"].as_u64());
+    assert!(top[1]["n_s"].as_u64() >= top[2]["n_s"].as_u64());
+    assert_eq!(j["best"]["n_s"], top[0]["n_s"]);
+    if j["best"]["n_s"].as_u64().unwrap() > 0 {
+        assert!(j["best"]["tilt_deg_max"].as_f64().unwrap() <= 60.0);
+    }
+    for f in ["results.json", "best-arrangement.png", "best-workspace.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let w = cdpr(&[
+        "workspace",
+        "--mode",
+        "equilibrium",
+        "--max-tilt",
+        "60",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--grid",
+        "1,1,1",
+        "--json",
+        "--out",
+        out.join("ws").to_str().unwrap(),
+    ]);
+    assert!(w.status.success(), "{}", String::from_utf8_lossy(&w.stderr));
+    let wj: Value = serde_json::from_slice(&w.stdout).unwrap();
+    assert_eq!(wj["n_s"], top[0]["n_s"]);
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    assert!(text.contains("--objective equilibrium --max-tilt 60"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `--plate-scale`: one study per factor, JSON and table; the unscaled plate's row agrees
+/// with the default.
+#[test]
+fn plate_scale_reports_every_factor() {
+    let out = tmp("arr-scale");
+    let args = [
+        "arrange",
+        "--plate-scale",
+        "1,1.5",
+        "--grid",
+        "2,2,2",
+        "--sample",
+        "40",
+        "--top",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = cdpr(&[&args[..], &["--json"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = j["scales"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(
+        (rows[0]["scale"].as_f64(), rows[1]["scale"].as_f64()),
+        (Some(1.0), Some(1.5))
+    );
+    let r0 = rows[0]["anchor_radius_max"].as_f64().unwrap();
+    let r1 = rows[1]["anchor_radius_max"].as_f64().unwrap();
+    assert!((r1 - 1.5 * r0).abs() < 1e-9);
+    assert_eq!(rows[0]["current"]["n_s"], j["default"]["n_s"]);
+    for r in rows {
+        assert!(r["best"]["n_s"].as_u64() >= r["top"][1]["n_s"].as_u64());
+        assert_eq!(r["best"]["n_s"], r["top"][0]["n_s"]);
+        assert_eq!(r["best"]["cables"].as_array().unwrap().len(), 8);
+        assert!(std::path::Path::new(r["picture"].as_str().unwrap()).exists());
+    }
+    let h = cdpr(&args);
+    assert!(h.status.success());
+    let text = String::from_utf8_lossy(&h.stdout);
+    assert!(text.contains("scale") && text.contains("default"), "{text}");
+    assert_eq!(
+        text.lines().filter(|l| l.trim_start().starts_with("x1")).count(),
+        2,
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn arrange_refuses_bad_flag_values() {
+    for (args, msg) in [
+        (
+            vec!["--objective", "tilt"],
+            "unknown objective `tilt` (expected `workspace` or `equilibrium`)",
+        ),
+        (
+            vec!["--max-tilt", "10"],
+            "--max-tilt: only with --objective equilibrium",
+        ),
+        (
+            vec!["--objective", "equilibrium", "--max-tilt", "0"],
+            "--max-tilt: must be a number of degrees in (0, 180]",
+        ),
+        (
+            vec!["--objective", "equilibrium", "--max-tilt", "200"],
+            "--max-tilt: must be a number of degrees in (0, 180]",
+        ),
+        (
+            vec!["--plate-scale", "1,0"],
+            "--plate-scale: every factor must be a positive number, got `0`",
+        ),
+        (
+            vec!["--plate-scale", "1,wide"],
+            "--plate-scale: `wide` is not a number",
+        ),
+        (
+            vec!["--plate-scale", "2", "--write-config", "x.toml"],
+            "--write-config: not with --plate-scale",
+        ),
+        (vec!["--sample", "0"], "--sample: must be at least 1"),
+    ] {
+        let o = cdpr(&[&["arrange", "--grid", "1,1,1"][..], &args[..]].concat());
+        assert!(!o.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(msg), "{args:?}: {err}");
+    }
+}
