@@ -68,8 +68,12 @@ fn session(
     wait_for("the recorder to subscribe", || {
         rec.log().contains("recording").then_some(())
     });
-    let sim = Proc::spawn("sim", &[&["sim"][..], &common, &home].concat(), dir);
-    let core = Proc::spawn("core", &[&["core"][..], &common, &home].concat(), dir);
+    // The task law: it reads the drive's IMU (orientation and gyro), so the replay below
+    // also shows that feedback-driven control re-runs bit for bit, and that `replay` infers
+    // the law from the telemetry's TASK_CONTROL flag.
+    let law = ["--controller", "task"];
+    let sim = Proc::spawn("sim", &[&["sim"][..], &common, &home, &law].concat(), dir);
+    let core = Proc::spawn("core", &[&["core"][..], &common, &home, &law].concat(), dir);
 
     let n = node("test", &ice).unwrap();
     let names = ServiceNames::new(ROBOT).unwrap();

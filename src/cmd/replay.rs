@@ -32,8 +32,8 @@ pub struct ReplayArgs {
     /// The core's home x,y,z. Default: the commanded position of the first recorded tick.
     #[arg(long, value_name = "X,Y,Z")]
     pub home: Option<String>,
-    /// The core's controller. Default: from the first telemetry (compensation active:
-    /// kinetostatic).
+    /// The core's controller. Default: from the first telemetry (task control: task;
+    /// compensation active: kinetostatic; else plain).
     #[arg(long)]
     pub controller: Option<ControllerKind>,
     /// Trajectory directory the core loaded. Default: `configs/trajectories` if it exists.
@@ -85,6 +85,7 @@ pub fn run(a: ReplayArgs) -> Result<()> {
     };
     cfg.controller = match a.controller {
         Some(c) => c,
+        None if first.is_some_and(|t| t.has(Telemetry::TASK_CONTROL)) => ControllerKind::Task,
         None if first.is_some_and(|t| !t.has(Telemetry::COMPENSATION_ACTIVE)) => ControllerKind::Plain,
         None => ControllerKind::Kinetostatic,
     };
@@ -123,6 +124,15 @@ pub fn run(a: ReplayArgs) -> Result<()> {
     }
     let p = &report.plan;
     println!("config:     {config_source}");
+    println!(
+        "controller: {}{}",
+        cfg.controller,
+        if a.controller.is_some() {
+            ""
+        } else {
+            " (from the recorded telemetry)"
+        }
+    );
     println!(
         "ticks:      {} (first telemetry sequence {:?}, {} telemetry gaps, {} without setpoint{})",
         report.ticks_run,

@@ -134,6 +134,10 @@ impl Telemetry {
     pub const SPHERE_RATE_MEASURED_VALID: u32 = 1 << 5;
     /// Valid bit: `tilt_measured`.
     pub const TILT_MEASURED_VALID: u32 = 1 << 6;
+    /// Flag: the task (end-effector) law runs: commanded positions are the sphere centre's
+    /// and the sphere's absolute orientation is held (with `COMPENSATION_ACTIVE`). Added
+    /// within v1: the layout is unchanged, only a bit that was always 0 is now defined.
+    pub const TASK_CONTROL: u32 = 1 << 7;
     /// Every flag v1 defines.
     pub const KNOWN_FLAGS: u32 = Self::FEASIBLE
         | Self::COMPENSATION_ACTIVE
@@ -141,7 +145,8 @@ impl Telemetry {
         | Self::ESTIMATE_VALID
         | Self::TENSIONS_MEASURED_VALID
         | Self::SPHERE_RATE_MEASURED_VALID
-        | Self::TILT_MEASURED_VALID;
+        | Self::TILT_MEASURED_VALID
+        | Self::TASK_CONTROL;
 
     /// Whether every bit of `flag` is set.
     pub fn has(&self, flag: u32) -> bool {

@@ -80,6 +80,10 @@ fn drive_sphere(
         sim.step(now, 1e-3, sp, &mut fb);
     }
     assert_eq!(out.telemetry.safety_state(), Ok(SafetyState::Ok));
+    // Telemetry says which law runs (the TUI shows it, `cdpr replay` infers it).
+    let task = kind == cdpr_model::control::ControllerKind::Task;
+    assert_eq!(out.telemetry.has(cdpr_msgs::Telemetry::TASK_CONTROL), task);
+    assert!(out.telemetry.has(cdpr_msgs::Telemetry::COMPENSATION_ACTIVE));
     let pose = sim.plate_pose();
     let c_s = robot.wrist.params.center;
     let cmd = cdpr_model::Vector3::from(out.telemetry.commanded_position);

@@ -48,6 +48,7 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
             for (f, name) in [
                 (Telemetry::FEASIBLE, "feasible"),
                 (Telemetry::COMPENSATION_ACTIVE, "comp"),
+                (Telemetry::TASK_CONTROL, "task"),
                 (Telemetry::PLAYBACK, "PLAYBACK"),
                 (Telemetry::ESTIMATE_VALID, "est"),
             ] {

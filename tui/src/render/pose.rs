@@ -58,7 +58,9 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
         Some(v) => format!("{:.2}°", v.to_degrees()),
         None => "-".to_string(),
     };
-    let comp = if t.has(Telemetry::COMPENSATION_ACTIVE) {
+    let comp = if t.has(Telemetry::TASK_CONTROL) {
+        "task"
+    } else if t.has(Telemetry::COMPENSATION_ACTIVE) {
         "on"
     } else {
         "off"

@@ -31,6 +31,10 @@ pub struct TelemetryJson {
     pub feasible: bool,
     /// Tilt compensation is active.
     pub compensation_active: bool,
+    /// The task (end-effector) law runs: positions are the sphere centre's, the sphere's
+    /// absolute orientation is held. Absent in recordings made before it existed.
+    #[serde(default)]
+    pub task_control: bool,
     /// This sample is re-published from a recording, not live.
     pub playback: bool,
     /// The pose estimate converged.
@@ -101,6 +105,7 @@ impl From<&Telemetry> for TelemetryJson {
             reason: code_name::<Reason>(t.reason),
             feasible: t.has(Telemetry::FEASIBLE),
             compensation_active: t.has(Telemetry::COMPENSATION_ACTIVE),
+            task_control: t.has(Telemetry::TASK_CONTROL),
             playback: t.has(Telemetry::PLAYBACK),
             estimate_valid: t.has(Telemetry::ESTIMATE_VALID),
             unknown_flags: codes::unknown_bits(t.flags, Telemetry::KNOWN_FLAGS),
@@ -171,6 +176,7 @@ impl TryFrom<&TelemetryJson> for Telemetry {
         };
         t.set(Telemetry::FEASIBLE, j.feasible);
         t.set(Telemetry::COMPENSATION_ACTIVE, j.compensation_active);
+        t.set(Telemetry::TASK_CONTROL, j.task_control);
         t.set(Telemetry::PLAYBACK, j.playback);
         t.set(Telemetry::ESTIMATE_VALID, j.estimate_valid);
         t.set(Telemetry::TILT_MEASURED_VALID, j.tilt_measured.is_some());

@@ -63,6 +63,10 @@ impl CoreTick {
                 AnyController::Kinetostatic(_) | AnyController::Task(_)
             ),
         );
+        t.set(
+            Telemetry::TASK_CONTROL,
+            matches!(self.controller, AnyController::Task(_)),
+        );
 
         t.sphere_rate_desired = arr3(&self.shaper.sphere_rate);
         t.wheel_rates = arr3(&c.phi_dot);
