@@ -171,17 +171,28 @@ pub fn record(opts: &RecordOptions, ready: impl FnOnce()) -> Result<RecordSummar
     st.max_backlog = max_backlog;
     st.drain_loops = l.loops;
     st.max_drain_interval_ns = l.max_interval_ns;
+    close(w, &opts.out, t0, interrupted.load(Ordering::Relaxed))
+}
+
+/// Ends a recording, local or remote: the MCAP summary and index written, the file
+/// flushed and synced, and the run summed up.
+pub(crate) fn close(
+    w: SessionWriter<BufWriter<File>>,
+    out: &std::path::Path,
+    t0: Instant,
+    interrupted: bool,
+) -> Result<RecordSummary, RecordError> {
     let (stats, bw) = w.finish()?;
     let f = bw
         .into_inner()
-        .map_err(|e| RecordError::Io(opts.out.display().to_string(), e.into_error()))?;
+        .map_err(|e| RecordError::Io(out.display().to_string(), e.into_error()))?;
     f.sync_all()
-        .map_err(|e| RecordError::Io(opts.out.display().to_string(), e))?;
+        .map_err(|e| RecordError::Io(out.display().to_string(), e))?;
     let bytes = f.metadata().map(|m| m.len()).unwrap_or(0);
     Ok(RecordSummary {
         stats,
         bytes,
         wall_s: t0.elapsed().as_secs_f64(),
-        interrupted: interrupted.load(Ordering::Relaxed),
+        interrupted,
     })
 }

@@ -250,19 +250,7 @@ pub fn record_remote(
         tracing::warn!(undecodable = bad, "payloads that did not decode were skipped");
     }
     let _ = session.close().wait();
-    let (stats, bw) = w.finish()?;
-    let f = bw
-        .into_inner()
-        .map_err(|e| RecordError::Io(opts.out.display().to_string(), e.into_error()))?;
-    f.sync_all()
-        .map_err(|e| RecordError::Io(opts.out.display().to_string(), e))?;
-    let bytes = f.metadata().map(|m| m.len()).unwrap_or(0);
-    Ok(RecordSummary {
-        stats,
-        bytes,
-        wall_s: t0.elapsed().as_secs_f64(),
-        interrupted,
-    })
+    crate::record::close(w, &opts.out, t0, interrupted)
 }
 
 #[cfg(test)]
