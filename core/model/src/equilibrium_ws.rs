@@ -7,7 +7,9 @@
 //! one asks what the under-actuated robot can really do: inverse kinetostatics finds the
 //! least-tilt equilibrium (preferring stable ones), and each accepted point is re-checked by
 //! forward kinetostatics from the motor coordinates it implies: the plate must come back to
-//! the same pose, with every cable taut and within bounds.
+//! the same pose, with every cable taut and within bounds. Where the least-tilt equilibrium
+//! is unstable, a scan of the family of equilibria ([`crate::equilibrium_scan`]) looks for a
+//! stable one at a larger tilt within the bound.
 
 use crate::kinematics::Pose;
 use crate::kinetostatics::{forward, inverse, ForwardOptions, Guess, InverseOptions};
@@ -59,11 +61,7 @@ pub fn equilibrium_point(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64
         return out;
     }
     out.tilt = inv.theta_e;
-    out.margin = inv
-        .tensions
-        .iter()
-        .map(|&t| (t - robot.t_min).min(robot.t_max - t))
-        .fold(f64::INFINITY, f64::min);
+    out.margin = margin(robot, &inv.tensions);
     if out.stable {
         let guess = Guess::from_pose(robot, &Pose { p: *p, r: inv.pose.r }, &phi, &m_ext);
         let f = forward(robot, &inv.q, &m_ext, &guess, &ForwardOptions::default());
@@ -76,7 +74,28 @@ pub fn equilibrium_point(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64
             && (f.tensions - inv.tensions).amax() < tol_t.max(1e-6);
     }
     out.feasible = out.stable && out.confirmed && out.tilt <= max_tilt;
+    if !out.feasible {
+        // The least-tilt equilibrium is unstable (or over the bound while an unstable one
+        // is under it): a stable one at a larger tilt within the bound may still exist,
+        // and no restart of the least-tilt solver finds it (it is not an optimum of that
+        // problem).
+        if let Some(s) = crate::equilibrium_scan::stable_scan(robot, p, max_tilt) {
+            out.orientation = s.pose.r;
+            out.tensions = s.tensions;
+            out.tilt = s.tilt;
+            out.stable = true;
+            out.confirmed = true;
+            out.margin = margin(robot, &s.tensions);
+            out.feasible = true;
+        }
+    }
     out
+}
+
+fn margin(robot: &Robot, t: &Vector8) -> f64 {
+    t.iter()
+        .map(|&t| (t - robot.t_min).min(robot.t_max - t))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Evaluates the grid in order, handing each point to `each`; returns `N_S`.
@@ -127,6 +146,44 @@ mod tests {
             }
         }
         assert!(any > 0, "the lifting-loops robot has an equilibrium workspace");
+    }
+
+    /// Where the least-tilt equilibrium is unstable, the scan finds stable ones at a larger
+    /// tilt on the default robot (whose least-tilt equilibria are mostly unstable), and the
+    /// plate stays there: forward kinetostatics from their own motor coordinates returns them.
+    #[test]
+    fn the_scan_finds_stable_equilibria_beyond_an_unstable_least_tilt() {
+        let robot = Robot::default_robot();
+        let grid = Grid::of(&robot, [3, 3, 2]);
+        let bound = 20f64.to_radians();
+        let mut rescued = 0;
+        for i in 0..grid.len() {
+            let p = grid.point(i);
+            let inv = inverse(
+                &robot,
+                &p,
+                &Vector3::zeros(),
+                &Vector3::zeros(),
+                None,
+                &InverseOptions::default(),
+            );
+            if !(inv.feasible && !inv.stability.stable && inv.theta_e <= bound) {
+                continue;
+            }
+            let e = equilibrium_point(&robot, i, &p, bound);
+            if !e.feasible {
+                continue;
+            }
+            rescued += 1;
+            assert!(e.tilt <= bound && e.tilt >= inv.theta_e - 1e-9, "point {i}");
+            let pose = Pose { p, r: e.orientation };
+            let q = robot.motor_coordinates(&pose, &Vector3::zeros()).unwrap();
+            let guess = Guess::from_pose(&robot, &pose, &Vector3::zeros(), &Vector3::zeros());
+            let f = forward(&robot, &q, &Vector3::zeros(), &guess, &ForwardOptions::default());
+            assert!(f.converged && f.stability.stable && f.n_slack() == 0, "point {i}");
+            assert!((f.pose.r - e.orientation).norm() < 1e-6, "point {i}");
+        }
+        assert!(rescued > 0, "no point needed the scan");
     }
 
     /// A position where the weight cannot be balanced at any orientation within bounds is

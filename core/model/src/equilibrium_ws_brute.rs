@@ -35,14 +35,12 @@
 //!    bound, so those often lie within `DELTA` of it).
 
 use super::*;
+use crate::equilibrium_scan::{det, groups, reduced};
 use crate::kinetostatics::{forward, ForwardOptions, Guess};
 use crate::rotation::{exp_so3, theta_e};
 use crate::workspace::Grid;
-use crate::{Vector6, N_CABLES};
 use nalgebra::{SMatrix, SVD};
 
-type Matrix6 = SMatrix<f64, 6, 6>;
-type Matrix6x5 = SMatrix<f64, 6, 5>;
 type Vector5 = SMatrix<f64, 5, 1>;
 
 /// Tension margin (N) a crossing needs to count as in or out of bounds.
@@ -56,48 +54,6 @@ fn lifting() -> Robot {
         "lifting-loops",
     )
     .unwrap()
-}
-
-/// Cable indices of the five independent tensions: loops k = 0..3 (both strands), then the
-/// two single cables.
-fn groups(robot: &Robot) -> [[Option<usize>; 2]; 5] {
-    let mut g = [[None; 2]; 5];
-    for (gk, l) in g.iter_mut().zip(robot.loops.iter()) {
-        *gk = [Some(l[0]), Some(l[1])];
-    }
-    let singles: Vec<usize> = (0..N_CABLES)
-        .filter(|i| !robot.loops.iter().flatten().any(|c| c == i))
-        .collect();
-    g[3] = [Some(singles[0]), None];
-    g[4] = [Some(singles[1]), None];
-    g
-}
-
-/// `M(R)` and `w(R)` at rotation vector `th`.
-fn reduced(robot: &Robot, p: &Vector3, th: &Vector3) -> Option<(Matrix6x5, Vector6)> {
-    let pose = Pose {
-        p: *p,
-        r: exp_so3(th),
-    };
-    let ev = robot.eval(&pose, &Vector3::zeros()).ok()?;
-    let mut m = Matrix6x5::zeros();
-    for (c, g) in groups(robot).iter().enumerate() {
-        for i in g.iter().flatten() {
-            for r in 0..6 {
-                m[(r, c)] += ev.w[(r, *i)];
-            }
-        }
-    }
-    Some((m, ev.w_e.fixed_rows::<6>(0).into_owned()))
-}
-
-fn det(robot: &Robot, p: &Vector3, th: &Vector3) -> f64 {
-    reduced(robot, p, th).map_or(f64::NAN, |(m, w)| {
-        let mut a = Matrix6::zeros();
-        a.fixed_columns_mut::<5>(0).copy_from(&m);
-        a.set_column(5, &w);
-        a.determinant()
-    })
 }
 
 /// What the scan found at one position.
@@ -383,16 +339,13 @@ fn rejected_points_have_no_equilibrium_the_scan_can_find() {
     assert!(c.unseen_balance.is_empty(), "creator: {c:?}");
 }
 
-/// The same claim for the stability part on the default robot: it does NOT hold today, so
-/// this test is ignored and documents the limitation. At point 26 ((2.57, 2.23, 1.95) m)
-/// the least-tilt in-bounds equilibrium is unstable, so the point is rejected, yet the scan
-/// finds a stable in-bounds equilibrium at about 18 deg of tilt: inverse kinetostatics
-/// minimises the tilt over all in-bounds equilibria and only then filters by stability,
-/// and the least-tilt *stable* equilibrium is generally not a local optimum of that
-/// problem (it lies where stability begins), so no restart reaches it. A stability
-/// constraint inside the SQP would close the gap.
+/// The same claim for the stability part on the default robot, whose least-tilt equilibria
+/// are mostly unstable. At point 26 ((2.57, 2.23, 1.95) m) the least-tilt in-bounds
+/// equilibrium is unstable while a stable one exists at about 18 deg: inverse kinetostatics
+/// alone rejected it (the least-tilt *stable* equilibrium is not an optimum of its
+/// problem); the workspace's own scan (`equilibrium_scan`, coarser than this one) now
+/// finds it.
 #[test]
-#[ignore = "known gap: equilibrium_ws misses stable equilibria that are not least-tilt optima"]
 fn default_robot_rejections_have_no_stable_equilibrium() {
     let c = check(&Robot::default_robot(), 20f64.to_radians());
     assert!(c.misses.is_empty(), "creator: {c:?}");

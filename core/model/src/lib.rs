@@ -11,6 +11,7 @@
 pub mod arrange;
 pub mod config;
 pub mod control;
+pub mod equilibrium_scan;
 pub mod equilibrium_ws;
 pub mod error;
 pub mod kinematics;
