@@ -170,6 +170,10 @@ fn arrange_refuses_bad_flag_values() {
             "--write-config: not with --plate-scale",
         ),
         (vec!["--sample", "0"], "--sample: must be at least 1"),
+        (
+            vec!["--objective", "equilibrium", "--mode", "full"],
+            "--mode: only with --objective workspace",
+        ),
     ] {
         let o = cdpr(&[&["arrange", "--grid", "1,1,1"][..], &args[..]].concat());
         assert!(!o.status.success(), "{args:?}");

@@ -33,9 +33,9 @@ pub struct ArrangeArgs {
     /// tilt at most `--max-tilt`; as `cdpr workspace --mode equilibrium`).
     #[arg(long, default_value = "workspace")]
     pub objective: ObjectiveArg,
-    /// Workspace mode used to rank arrangements (`--objective workspace`).
-    #[arg(long, default_value = "plate")]
-    pub mode: Mode,
+    /// Workspace mode used to rank arrangements (`--objective workspace`; default `plate`).
+    #[arg(long)]
+    pub mode: Option<Mode>,
     /// `--objective equilibrium`: the largest least tilt theta_e (DEGREES) a point may need.
     /// Default 180 (no bound).
     #[arg(long, value_name = "DEG")]
@@ -72,6 +72,11 @@ impl ArrangeArgs {
     /// `--max-tilt` as given (degrees), 180 when absent.
     fn max_tilt_deg(&self) -> f64 {
         self.max_tilt.unwrap_or(180.0)
+    }
+
+    /// `--mode`, `plate` when absent.
+    fn mode(&self) -> Mode {
+        self.mode.unwrap_or(Mode::Plate)
     }
 }
 
@@ -257,6 +262,9 @@ pub fn run(a: ArrangeArgs) -> Result<()> {
             bail!("--max-tilt: only with --objective equilibrium (the workspace objective fixes R = I)")
         }
         (ObjectiveArg::Workspace, None) => Objective::Workspace,
+        (ObjectiveArg::Equilibrium, _) if a.mode.is_some() => {
+            bail!("--mode: only with --objective workspace (the equilibrium objective leaves the orientation free)")
+        }
         (ObjectiveArg::Equilibrium, _) => {
             let t = a.max_tilt_deg();
             if !(t.is_finite() && t > 0.0 && t <= 180.0) {
@@ -288,7 +296,7 @@ pub fn run(a: ArrangeArgs) -> Result<()> {
     let opts = SearchOptions {
         grid: Grid::of(&robot, n),
         orientation: Matrix3::identity(),
-        mode: a.mode,
+        mode: a.mode(),
         m_ext: Vector3::zeros(),
         objective,
         top_k: a.top,
@@ -317,7 +325,7 @@ fn describe(e: &Enumeration, id: usize) -> Vec<String> {
 /// What the objective is called in titles and tables.
 fn objective_label(a: &ArrangeArgs, opts: &SearchOptions) -> String {
     match opts.objective {
-        Objective::Workspace => format!("static workspace, {} mode, R = I", a.mode),
+        Objective::Workspace => format!("static workspace, {} mode, R = I", a.mode()),
         Objective::Equilibrium { .. } => {
             format!("equilibrium workspace, stable, tilt <= {} deg", a.max_tilt_deg())
         }
@@ -339,7 +347,7 @@ fn common_json(
         "grid": opts.grid.n,
         "points": opts.grid.len(),
         "objective": a.objective.as_str(),
-        "mode": a.mode.as_str(),
+        "mode": a.mode().as_str(),
         "max_tilt_deg": match opts.objective {
             Objective::Equilibrium { .. } => json!(a.max_tilt_deg()),
             Objective::Workspace => json!(null),
@@ -418,7 +426,7 @@ fn run_one(
                 a.grid,
                 a.objective.as_str(),
                 match opts.objective {
-                    Objective::Workspace => format!(" --mode {}", a.mode),
+                    Objective::Workspace => format!(" --mode {}", a.mode()),
                     Objective::Equilibrium { .. } => format!(" --max-tilt {}", a.max_tilt_deg()),
                 }
             ),
