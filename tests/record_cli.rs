@@ -9,41 +9,16 @@ use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
-use support::{lifting_loops, temp_dir, wait_for, Proc};
+use support::{cdpr, channel, lifting_loops, ok, temp_dir, wait_for, Proc};
 
 const ROBOT: &str = "lifting-loops";
 
-fn cdpr(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_cdpr"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run cdpr")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = cdpr(args);
-    assert!(
-        o.status.success(),
-        "cdpr {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
+fn channel_of<'a>(info: &'a Value, stream: &str) -> &'a Value {
+    channel(info, ROBOT, stream)
 }
 
 fn info_json(file: &Path) -> Value {
     serde_json::from_str(&ok(&["info", file.to_str().unwrap(), "--json"])).unwrap()
-}
-
-fn channel<'a>(info: &'a Value, stream: &str) -> &'a Value {
-    let topic = format!("/cdpr/{ROBOT}/{stream}");
-    info["channels"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["topic"] == topic.as_str())
-        .unwrap_or_else(|| panic!("no channel {topic} in {info:#}"))
 }
 
 /// Starts the recorder (and waits for its subscribers), then core and sim; drives the plate
@@ -122,11 +97,11 @@ fn a_recorded_session_has_every_stream_exports_plays_back_and_replays_bit_for_bi
     assert_eq!(info["method"], "summary");
     assert_eq!(info["complete"], true);
     for s in ["command", "setpoint", "feedback", "telemetry", "event"] {
-        let c = channel(&info, s);
+        let c = channel_of(&info, s);
         assert!(c["count"].as_u64().unwrap() > 0, "{s}: {c}");
         assert_eq!(c["message_encoding"], "json");
     }
-    let tel = channel(&info, "telemetry");
+    let tel = channel_of(&info, "telemetry");
     let drops = tel["sequence_drops"].as_u64().unwrap();
     eprintln!(
         "telemetry: {} messages, {} sequence drops, max gap {} s",
@@ -139,12 +114,12 @@ fn a_recorded_session_has_every_stream_exports_plays_back_and_replays_bit_for_bi
         .iter()
         .any(|a| a == "robot.toml"));
     assert_eq!(info["metadata"]["cdpr"]["robot"], ROBOT);
-    assert!(channel(&info, "scene")["count"].as_u64().unwrap() > 0);
+    assert!(channel_of(&info, "scene")["count"].as_u64().unwrap() > 0);
     // The forced scan agrees on the counts.
     let scan: Value =
         serde_json::from_str(&ok(&["info", file.to_str().unwrap(), "--json", "--scan"])).unwrap();
     assert_eq!(scan["message_count"], info["message_count"]);
-    assert_eq!(channel(&scan, "telemetry")["sequence_drops"], 0);
+    assert_eq!(channel_of(&scan, "telemetry")["sequence_drops"], 0);
     // The human form names the channels.
     let text = ok(&["info", file.to_str().unwrap()]);
     assert!(text.contains("read by:   summary"), "{text}");
@@ -260,7 +235,7 @@ fn a_killed_recorder_leaves_a_file_info_reads_by_linear_scan() {
     let info = info_json(&file);
     assert_eq!(info["method"], "linear_scan");
     assert_eq!(info["complete"], false);
-    let tel = channel(&info, "telemetry");
+    let tel = channel_of(&info, "telemetry");
     assert!(tel["count"].as_u64().unwrap() > 0, "{info:#}");
     assert!(info["attachments"]
         .as_array()

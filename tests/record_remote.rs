@@ -10,42 +10,12 @@ use cdpr_record::zplay::{player_query, player_query_raw, PlayerQueryError};
 use cdpr_zenoh::{Client, Role, ZenohOptions};
 use serde_json::Value;
 use std::path::Path;
-use std::process::Command;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use support::{lifting_loops, temp_dir, wait_for, Proc};
+use support::{cdpr, channel, lifting_loops, ok, temp_dir, wait_for, Proc};
 use zenoh::Wait;
 
 const ROBOT: &str = "lifting-loops";
-
-fn cdpr(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_cdpr"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run cdpr")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = cdpr(args);
-    assert!(
-        o.status.success(),
-        "cdpr {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
-}
-
-fn channel<'a>(info: &'a Value, robot: &str, stream: &str) -> &'a Value {
-    let topic = format!("/cdpr/{robot}/{stream}");
-    info["channels"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["topic"] == topic.as_str())
-        .unwrap_or_else(|| panic!("no channel {topic} in {info:#}"))
-}
 
 fn client_config(ep: &str) -> zenoh::Config {
     ZenohOptions::connect_to(ep).build(Role::Client).unwrap()

@@ -130,3 +130,35 @@ impl Proc {
         }
     }
 }
+
+/// Runs the `cdpr` binary under test in the repository root.
+pub fn cdpr(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run cdpr")
+}
+
+/// Runs `cdpr` and returns its stdout, failing the test with both outputs if it fails.
+pub fn ok(args: &[&str]) -> String {
+    let o = cdpr(args);
+    assert!(
+        o.status.success(),
+        "cdpr {args:?} failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// The channel of `stream` of robot `robot` in `cdpr info --json` output.
+pub fn channel<'a>(info: &'a serde_json::Value, robot: &str, stream: &str) -> &'a serde_json::Value {
+    let topic = format!("/cdpr/{robot}/{stream}");
+    info["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["topic"] == topic.as_str())
+        .unwrap_or_else(|| panic!("no channel {topic} in {info:#}"))
+}

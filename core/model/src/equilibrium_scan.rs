@@ -96,11 +96,20 @@ pub(crate) fn tensions_at(robot: &Robot, p: &Vector3, th: &Vector3) -> Option<[f
     (res <= 1e-6 * (w.norm() + robot.t_max * m.norm())).then(|| std::array::from_fn(|k| tau[k]))
 }
 
-/// Zeros of `d` on the edges of a lattice of spacing `h` over the ball `|θ| <= radius`.
-fn crossings(robot: &Robot, p: &Vector3, radius: f64, h: f64) -> Vec<Vector3> {
-    let m = (radius / h).ceil() as i64 + 1;
+/// Zeros of `d` on the edges of the lattice of spacing `h` over the cube of half-width
+/// `half` about `centre`, within the ball `|θ| <= bound` (nodes are evaluated out to
+/// `bound + 1.8 h`, so edges leaving the ball are seen), each located by bisection.
+pub(crate) fn crossings(
+    robot: &Robot,
+    p: &Vector3,
+    bound: f64,
+    centre: &Vector3,
+    half: f64,
+    h: f64,
+) -> Vec<Vector3> {
+    let m = (half / h).ceil() as i64;
     let side = (2 * m + 1) as usize;
-    let at = |i: i64, j: i64, k: i64| Vector3::new(i as f64, j as f64, k as f64) * h;
+    let at = |i: i64, j: i64, k: i64| centre + Vector3::new(i as f64, j as f64, k as f64) * h;
     let idx =
         |i: i64, j: i64, k: i64| (((i + m) as usize * side) + (j + m) as usize) * side + (k + m) as usize;
     let mut d = vec![f64::NAN; side * side * side];
@@ -108,7 +117,7 @@ fn crossings(robot: &Robot, p: &Vector3, radius: f64, h: f64) -> Vec<Vector3> {
         for j in -m..=m {
             for k in -m..=m {
                 let th = at(i, j, k);
-                if th.norm() <= radius + 1.8 * h {
+                if th.norm() <= bound + 1.8 * h {
                     d[idx(i, j, k)] = det(robot, p, &th);
                 }
             }
@@ -140,7 +149,7 @@ fn crossings(robot: &Robot, p: &Vector3, radius: f64, h: f64) -> Vec<Vector3> {
                         }
                     }
                     let th = (a + b) / 2.0;
-                    if th.norm() <= radius {
+                    if th.norm() <= bound {
                         out.push(th);
                     }
                 }
@@ -158,7 +167,7 @@ pub fn stable_scan(robot: &Robot, p: &Vector3, bound: f64) -> Option<StableFound
         return None;
     }
     let h = (radius / 10.0).max(2f64.to_radians());
-    let mut found = crossings(robot, p, radius, h);
+    let mut found = crossings(robot, p, radius, &Vector3::zeros(), radius + h, h);
     found.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
     let g = groups(robot);
     let phi = Vector3::zeros();

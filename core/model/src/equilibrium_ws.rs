@@ -61,7 +61,7 @@ pub fn equilibrium_point(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64
         return out;
     }
     out.tilt = inv.theta_e;
-    out.margin = margin(robot, &inv.tensions);
+    out.margin = robot.tension_margin(&inv.tensions);
     if out.stable {
         let guess = Guess::from_pose(robot, &Pose { p: *p, r: inv.pose.r }, &phi, &m_ext);
         let f = forward(robot, &inv.q, &m_ext, &guess, &ForwardOptions::default());
@@ -85,17 +85,11 @@ pub fn equilibrium_point(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64
             out.tilt = s.tilt;
             out.stable = true;
             out.confirmed = true;
-            out.margin = margin(robot, &s.tensions);
+            out.margin = robot.tension_margin(&s.tensions);
             out.feasible = true;
         }
     }
     out
-}
-
-fn margin(robot: &Robot, t: &Vector8) -> f64 {
-    t.iter()
-        .map(|&t| (t - robot.t_min).min(robot.t_max - t))
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// Evaluates the grid in order, handing each point to `each`; returns `N_S`.

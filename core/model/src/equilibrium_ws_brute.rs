@@ -35,13 +35,10 @@
 //!    bound, so those often lie within `DELTA` of it).
 
 use super::*;
-use crate::equilibrium_scan::{det, groups, reduced};
+use crate::equilibrium_scan::{crossings, groups, tensions_at};
 use crate::kinetostatics::{forward, ForwardOptions, Guess};
 use crate::rotation::{exp_so3, theta_e};
 use crate::workspace::Grid;
-use nalgebra::{SMatrix, SVD};
-
-type Vector5 = SMatrix<f64, 5, 1>;
 
 /// Tension margin (N) a crossing needs to count as in or out of bounds.
 const DELTA: f64 = 0.5;
@@ -116,9 +113,8 @@ const REFINE_CELLS: usize = 24;
 /// Tension violation (N) below which a crossing's neighbourhood is rescanned finer.
 const REFINE: f64 = 30.0;
 
-/// The lattice of spacing `h` over the cube of half-width `half` about `centre`, within the
-/// ball `|θ| <= bound + 1.8 h`: every sign change of `d` along its edges is located,
-/// classified and (`near`) reported when close to the bounds.
+/// The crossings of the lattice of spacing `h` over the cube of half-width `half` about
+/// `centre` ([`crossings`]), each classified and (`near`) reported when close to the bounds.
 #[allow(clippy::too_many_arguments)]
 fn lattice(
     robot: &Robot,
@@ -130,60 +126,13 @@ fn lattice(
     s: &mut Scan,
     mut near: Option<&mut Vec<(Vector3, f64)>>,
 ) {
-    let m = (half / h).ceil() as i64;
-    let side = (2 * m + 1) as usize;
-    let at = |i: i64, j: i64, k: i64| centre + Vector3::new(i as f64, j as f64, k as f64) * h;
-    let idx =
-        |i: i64, j: i64, k: i64| (((i + m) as usize * side) + (j + m) as usize) * side + (k + m) as usize;
-    let mut d = vec![f64::NAN; side * side * side];
-    for i in -m..=m {
-        for j in -m..=m {
-            for k in -m..=m {
-                let th = at(i, j, k);
-                if th.norm() <= bound + h * 1.8 {
-                    d[idx(i, j, k)] = det(robot, p, &th);
-                }
-            }
-        }
-    }
     let g = groups(robot);
-    for i in -m..=m {
-        for j in -m..=m {
-            for k in -m..=m {
-                let da = d[idx(i, j, k)];
-                for (di, dj, dk) in [(1, 0, 0), (0, 1, 0), (0, 0, 1)] {
-                    let (i2, j2, k2) = (i + di, j + dj, k + dk);
-                    if i2 > m || j2 > m || k2 > m {
-                        continue;
-                    }
-                    let db = d[idx(i2, j2, k2)];
-                    if !(da.is_finite() && db.is_finite()) || da.signum() == db.signum() {
-                        continue;
-                    }
-                    // Bisection on the edge.
-                    let (mut a, mut b, mut fa) = (at(i, j, k), at(i2, j2, k2), da);
-                    for _ in 0..30 {
-                        let c = (a + b) / 2.0;
-                        let fc = det(robot, p, &c);
-                        if fc.signum() == fa.signum() {
-                            a = c;
-                            fa = fc;
-                        } else {
-                            b = c;
-                        }
-                    }
-                    let th = (a + b) / 2.0;
-                    if th.norm() > bound {
-                        continue;
-                    }
-                    s.crossings += 1;
-                    let viol = classify(robot, p, &th, bound, &g, s);
-                    if let Some(n) = near.as_deref_mut() {
-                        if viol > -DELTA && viol < REFINE {
-                            n.push((th, viol));
-                        }
-                    }
-                }
+    for th in crossings(robot, p, bound, centre, half, h) {
+        s.crossings += 1;
+        let viol = classify(robot, p, &th, bound, &g, s);
+        if let Some(n) = near.as_deref_mut() {
+            if viol > -DELTA && viol < REFINE {
+                n.push((th, viol));
             }
         }
     }
@@ -199,18 +148,10 @@ fn classify(
     g: &[[Option<usize>; 2]; 5],
     s: &mut Scan,
 ) -> f64 {
-    let (m, w) = reduced(robot, p, th).expect("finite at a crossing");
-    let svd = SVD::new(m, true, true);
-    if svd.singular_values.min() < 1e-9 * svd.singular_values.max() {
+    let Some(tau) = tensions_at(robot, p, th) else {
         s.degenerate += 1;
         return f64::NAN;
-    }
-    let tau: Vector5 = svd.solve(&(-w), 0.0).expect("full rank");
-    let res = (m * tau + w).norm();
-    if res > 1e-6 * (w.norm() + robot.t_max * m.norm()) {
-        s.degenerate += 1;
-        return f64::NAN;
-    }
+    };
     let viol = tau
         .iter()
         .map(|&t| (robot.t_min - t).max(t - robot.t_max))

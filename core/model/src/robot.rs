@@ -7,7 +7,7 @@
 use crate::config::RobotConfig;
 use crate::error::ConfigError;
 use crate::wrist::{Wrist, WristParams};
-use crate::{Matrix3x8, Vector3, N_ANCHORS, N_CABLES, N_LOOPS};
+use crate::{Matrix3x8, Vector3, Vector8, N_ANCHORS, N_CABLES, N_LOOPS};
 
 /// Which exit point and which anchor point each cable uses (0-based indices).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -350,6 +350,14 @@ impl Robot {
     /// Gravity vector in F0.
     pub fn gravity_vector(&self) -> Vector3 {
         Vector3::new(0.0, 0.0, -self.gravity)
+    }
+
+    /// Smallest distance of tensions `t` to the bounds, `min_i min(t_i - t_min, t_max - t_i)`
+    /// (N): negative when one is outside them.
+    pub fn tension_margin(&self, t: &Vector8) -> f64 {
+        t.iter()
+            .map(|&x| (x - self.t_min).min(self.t_max - x))
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Plate positions of the workspace grid, `(n_x+1)(n_y+1)(n_z+1)` points, x fastest.

@@ -17,12 +17,13 @@
 //! command is held and the tick is flagged ([`CommandStatus::Held`]) rather than sending
 //! lengths the model says cannot be in equilibrium.
 
-use super::{support_pose, wheel_rates, write_command, Command, EquilibriumTrack, WheelIntegrator};
+use super::{
+    plate_rate, support_pose, wheel_rates, write_command, Command, EquilibriumTrack, WheelIntegrator,
+};
 use super::{CommandStatus, ControlInput, ControlOutput, Controller};
 use crate::kinematics::Pose;
 use crate::kinetostatics::{inverse, InverseOptions, InverseSolution};
 use crate::robot::Robot;
-use crate::sim::log_so3;
 use crate::{Matrix3, Vector3};
 
 /// Least-tilt equilibrium commands with plate-rotation compensation.
@@ -92,13 +93,12 @@ impl Controller for KinetostaticController {
                 )
             }
         };
-        let plate_omega = match self.prev_r {
-            Some(r0) if input.dt > 0.0 && self.wheels.started => {
-                log_so3(&(pose.r * r0.transpose())) / input.dt
-            }
-            _ => zero,
-        };
-        self.prev_r = Some(pose.r);
+        let plate_omega = plate_rate(
+            self.prev_r.replace(pose.r),
+            &pose.r,
+            input.dt,
+            self.wheels.started,
+        );
         let phi_dot = wheel_rates(&self.robot, &pose.r, &sp.sphere_omega, &plate_omega);
         self.wheels.advance(phi_dot, input.dt);
         let cmd = Command {

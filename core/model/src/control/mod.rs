@@ -367,6 +367,16 @@ pub(crate) fn write_command(robot: &Robot, phi: &Vector3, cmd: &Command, out: &m
     out.iterations = cmd.iterations;
 }
 
+/// The plate's angular velocity (F0) from the orientation commanded on the tick before,
+/// `log(R_k R_(k−1)ᵀ) / dt`: a backward difference, half a tick late, which is why it is
+/// cheap and needs no derivative of the optimiser. Zero on the first tick.
+pub(crate) fn plate_rate(prev: Option<Matrix3>, r: &Matrix3, dt: f64, started: bool) -> Vector3 {
+    match prev {
+        Some(r0) if started && dt > 0.0 && dt.is_finite() => crate::sim::log_so3(&(r * r0.transpose())) / dt,
+        _ => Vector3::zeros(),
+    }
+}
+
 /// Wheel rates for an absolute sphere rate `omega` (F0) on a plate at orientation `r` that
 /// turns at `plate_omega` (F0): `φ̇ = J_w⁻¹ Rᵀ (ω − ω_plate)`.
 pub(crate) fn wheel_rates(robot: &Robot, r: &Matrix3, omega: &Vector3, plate_omega: &Vector3) -> Vector3 {

@@ -39,7 +39,7 @@
 //! Pure and allocation-free: the robot is cloned at construction, every solve works on
 //! fixed-size matrices.
 
-use super::{support_pose, write_command, Command, EquilibriumTrack, WheelIntegrator};
+use super::{plate_rate, support_pose, write_command, Command, EquilibriumTrack, WheelIntegrator};
 use super::{CommandStatus, ControlInput, ControlOutput, Controller};
 use crate::kinematics::Pose;
 use crate::kinetostatics::{inverse_sphere_center, InverseOptions, InverseSolution};
@@ -75,7 +75,8 @@ pub struct TaskController {
     /// Plate orientation commanded on the previous tick, for the plate rate.
     prev_r: Option<Matrix3>,
     /// The sphere's orientation relative to the plate (`1R2`) that the wheel commands so far
-    /// produce, if the wheels roll without slip.
+    /// produce, if the wheels roll without slip: the last tick's target, which each
+    /// increment lands on exactly.
     relative: Option<Matrix3>,
     /// Bandwidth of the orientation loop (1/s; 0 turns it off): the gain per tick is
     /// `κ = λ dt` (at most 1/4). See [`ORIENTATION_BANDWIDTH`].
@@ -193,11 +194,7 @@ impl Controller for TaskController {
         };
         let dt = input.dt;
         let running = self.wheels.started && dt > 0.0 && dt.is_finite();
-        let plate_omega = match self.prev_r {
-            Some(r0) if running => log_so3(&(pose.r * r0.transpose())) / dt,
-            _ => zero,
-        };
-        self.prev_r = Some(pose.r);
+        let plate_omega = plate_rate(self.prev_r.replace(pose.r), &pose.r, dt, self.wheels.started);
         self.correct_orientation(input, dt);
         self.prev_target = Some(sp.sphere_orientation_target);
         // Where the sphere must be relative to the plate at the end of this tick.
@@ -209,11 +206,8 @@ impl Controller for TaskController {
         };
         let dphi = self.robot.wrist.wheel_rates(&rotation);
         // The wheels turn by exactly `dphi` (not a trapezoid of rates): that is what makes the
-        // orientation land on the target. The sphere then sits at `exp(rotation) · rel`.
-        self.relative = Some(match self.relative {
-            Some(rel) if running => exp_so3(&rotation) * rel,
-            _ => target,
-        });
+        // orientation land on the target, `exp(rotation) · rel = target`.
+        self.relative = Some(target);
         let phi_dot = if running { dphi / dt } else { zero };
         self.wheels.phi += dphi;
         self.wheels.phi_dot = phi_dot;

@@ -129,7 +129,7 @@ fn round_trip_with_a_sphere_moment() {
 
 /// Returns the equilibrium nearest `th` along `dir` (solving for the step along `dir` and the
 /// tensions, bounds ignored), by Newton on the nine rows: 9 unknowns, 9 equations.
-pub(super) fn project(pb: &Problem, th: &Vector3, s0: &Vector8, dir: &Vector3) -> Option<(Vector3, Vector8)> {
+fn project(pb: &Problem, th: &Vector3, s0: &Vector8, dir: &Vector3) -> Option<(Vector3, Vector8)> {
     let (mut sigma, mut s) = (0.0, *s0);
     for _ in 0..30 {
         let t = th + dir * sigma;
@@ -189,38 +189,40 @@ fn least_tilt_is_a_local_minimum_on_the_family_of_equilibria() {
                 assert!(m.abs() < 1e-8, "{f:?}: free tension {i} has multiplier {m:e}");
             }
         }
-        // Numerically: every feasible equilibrium near it, reached by perturbing theta in any
-        // direction and re-projecting onto the family, tilts at least as much.
-        let (mut checked, eps) = (0, 1e-3);
-        for k in 0..24 {
-            let a = k as f64 * std::f64::consts::TAU / 24.0;
-            let e = k as f64 * 0.37;
-            let d = Vector3::new(a.cos() * e.cos(), a.sin() * e.cos(), e.sin()).normalize();
-            // Re-project along the family's normal in theta space.
-            let normal = {
-                let n = null_vector(&lin.gt);
-                (lin.gth.transpose() * n).normalize()
-            };
-            let start = th_star + (d - normal * normal.dot(&d)) * eps;
-            let Some((th, s)) = project(&pb, &start, &s_star, &normal) else {
-                continue;
-            };
-            if s.iter().all(|&v| v >= pb.lo - 1e-12 && v <= pb.hi + 1e-12) {
-                checked += 1;
-                assert!(
-                    th.norm() >= th_star.norm() - 1e-10,
-                    "{f:?}: {} < {}",
-                    th.norm(),
-                    th_star.norm()
-                );
-            }
-        }
-        assert!(checked >= 6, "{f:?}: only {checked} feasible neighbours");
+        assert_no_lower_tilt_nearby(&pb, &th_star, &s_star, &format!("{f:?}"));
     }
 }
 
+/// Numerically: every feasible equilibrium near `(th_star, s_star)`, reached by perturbing
+/// theta in 24 directions and re-projecting onto the family along its normal in theta
+/// space, tilts at least as much (and at least six such neighbours are feasible).
+pub(super) fn assert_no_lower_tilt_nearby(pb: &Problem, th_star: &Vector3, s_star: &Vector8, what: &str) {
+    let lin = pb.lin(th_star, s_star).unwrap();
+    let normal = (lin.gth.transpose() * null_vector(&lin.gt)).normalize();
+    let (mut checked, eps) = (0, 1e-3);
+    for k in 0..24 {
+        let a = k as f64 * std::f64::consts::TAU / 24.0;
+        let e = k as f64 * 0.37;
+        let d = Vector3::new(a.cos() * e.cos(), a.sin() * e.cos(), e.sin()).normalize();
+        let start = th_star + (d - normal * normal.dot(&d)) * eps;
+        let Some((th, s)) = project(pb, &start, s_star, &normal) else {
+            continue;
+        };
+        if s.iter().all(|&v| v >= pb.lo - 1e-12 && v <= pb.hi + 1e-12) {
+            checked += 1;
+            assert!(
+                th.norm() >= th_star.norm() - 1e-10,
+                "{what}: {} < {}",
+                th.norm(),
+                th_star.norm()
+            );
+        }
+    }
+    assert!(checked >= 6, "{what}: only {checked} feasible neighbours");
+}
+
 /// Unit left null vector of a 9×8 matrix of full column rank.
-pub(super) fn null_vector(gt: &SMatrix<f64, 9, 8>) -> SVector<f64, 9> {
+fn null_vector(gt: &SMatrix<f64, 9, 8>) -> SVector<f64, 9> {
     let q = gt.qr().q();
     let p = SMatrix::<f64, 9, 9>::identity() - q * q.transpose();
     let k = (0..9)

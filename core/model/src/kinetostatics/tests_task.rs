@@ -4,7 +4,7 @@
 
 use super::sqp::{row_scales, Problem};
 use super::tests::{fixture, point};
-use super::tests_inverse::{assert_round_trip, null_vector, project};
+use super::tests_inverse::{assert_no_lower_tilt_nearby, assert_round_trip};
 use super::*;
 use crate::robot::Robot;
 use crate::{Vector3, Vector8, Vector9};
@@ -128,27 +128,7 @@ fn least_tilt_holding_the_sphere_center_is_a_local_minimum() {
             (th_star + lin.gth.transpose() * inv.multipliers).amax() < 1e-8,
             "{f:?}"
         );
-        let normal = (lin.gth.transpose() * null_vector(&lin.gt)).normalize();
-        let (mut checked, eps) = (0, 1e-3);
-        for k in 0..24 {
-            let a = k as f64 * std::f64::consts::TAU / 24.0;
-            let e = k as f64 * 0.37;
-            let d = Vector3::new(a.cos() * e.cos(), a.sin() * e.cos(), e.sin()).normalize();
-            let start = th_star + (d - normal * normal.dot(&d)) * eps;
-            let Some((th, s)) = project(&pb, &start, &s_star, &normal) else {
-                continue;
-            };
-            if s.iter().all(|&v| v >= pb.lo - 1e-12 && v <= pb.hi + 1e-12) {
-                checked += 1;
-                assert!(
-                    th.norm() >= th_star.norm() - 1e-10,
-                    "{f:?}: {} < {}",
-                    th.norm(),
-                    th_star.norm()
-                );
-            }
-        }
-        assert!(checked >= 6, "{f:?}: only {checked} feasible neighbours");
+        assert_no_lower_tilt_nearby(&pb, &th_star, &s_star, &format!("{f:?}"));
     }
 }
 

@@ -50,11 +50,7 @@ impl CoreTick {
             },
         };
         t.tensions = arr8(&tensions);
-        let (lo, hi) = (self.robot.t_min, self.robot.t_max);
-        t.tension_margin = tensions
-            .iter()
-            .map(|&x| (x - lo).min(hi - x))
-            .fold(f64::INFINITY, f64::min);
+        t.tension_margin = self.robot.tension_margin(&tensions);
         t.set(Telemetry::FEASIBLE, feasible);
         t.set(
             Telemetry::COMPENSATION_ACTIVE,
