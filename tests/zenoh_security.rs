@@ -273,6 +273,7 @@ fn robot_acl_lets_operators_command_and_observers_only_watch() {
         .unwrap();
     let _status = serve(&robot, "cdpr/test/status", "status-reply");
     let _control = serve(&robot, "cdpr/test/control", "control-reply");
+    let _player = serve(&robot, "cdpr/test/player/control", "player-reply");
 
     let operator = open(client_config("operator.json5", &endpoint), "operator");
     let observer = open(client_config("observer.json5", &endpoint), "observer");
@@ -304,6 +305,12 @@ fn robot_acl_lets_operators_command_and_observers_only_watch() {
         query(&observer, "cdpr/test/control").is_empty(),
         "observer got a control reply"
     );
+    // A player's controls: operators only.
+    assert_eq!(
+        query_until_reply(&operator, "cdpr/test/player/control"),
+        ["player-reply"]
+    );
+    assert!(query(&observer, "cdpr/test/player/control").is_empty());
 
     // Liveliness: an operator's token is seen by the robot, an observer's is not.
     let _op_token = operator
@@ -435,14 +442,22 @@ fn through_the_router_operators_command_and_observers_cannot() {
 
     let operator = open(client_config("operator.json5", &endpoint), "operator");
     let observer = open(client_config("observer.json5", &endpoint), "observer");
+    // An observer may watch the commands (an audit log, a remote recording) ... (A second
+    // session: a session's own puts reach its own subscribers without the router.)
+    let watcher = open(client_config("observer.json5", &endpoint), "watching observer");
+    let audit = subscribe(&watcher, "cdpr/test/cmd/**");
 
     put_until_received(&operator, "cdpr/test/cmd/velocity", "from-operator", &cmd)
         .unwrap_or_else(|seen| panic!("operator → router → robot failed (saw {seen:?})"));
+    put_until_received(&operator, "cdpr/test/cmd/velocity", "from-operator", &audit)
+        .unwrap_or_else(|seen| panic!("the observer never saw the operator's command (saw {seen:?})"));
+    // ... but not send one, neither to the robot nor to another observer.
     let seen = put_for_grace(&observer, "cdpr/test/cmd/velocity", "from-observer", &cmd);
     assert!(
         !seen.iter().any(|s| s == "from-observer"),
         "observer's put arrived: {seen:?}"
     );
+    assert!(!drain(&audit).iter().any(|s| s == "from-observer"));
 
     // Telemetry and status flow robot → router → observer.
     let state = subscribe(&observer, "cdpr/test/state");

@@ -3,11 +3,12 @@
 //! tilt bounded), optionally repeated for plates with the anchor points spread wider.
 
 use crate::args::{parse_counts, ConfigArg};
+use crate::cmd::arrange_refine::{climbs_json, climbs_text, overall_best, run_climbs};
 use crate::cmd::equilibrium_ws::{tilt_stats, TiltStats};
 use anyhow::{bail, Context, Result};
 use cdpr_model::arrange::{Enumeration, SingleSet};
 use cdpr_model::equilibrium_ws::EquilibriumPoint;
-use cdpr_model::plate_scale::scaled_plate;
+use cdpr_model::refine::Climb;
 use cdpr_model::search::{all_ids, search, strided_ids, Objective, Ranked, SearchOptions, SearchResult};
 use cdpr_model::tension::{Method, Mode};
 use cdpr_model::workspace::{evaluate, Grid, PointResult};
@@ -48,6 +49,12 @@ pub struct ArrangeArgs {
     /// a fixed subset, to time or preview a long search.
     #[arg(long, value_name = "N")]
     pub sample: Option<usize>,
+    /// Then climb from each of the best N arrangements found: steepest ascent over
+    /// one-cable moves (swap two cables' anchors, or move a single cable to an unused
+    /// candidate) until no move improves. Ends at local optima, not a proven global one;
+    /// worth it after `--sample`. Ctrl-C stops it, keeping the best so far.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub refine: usize,
     /// How many of the best arrangements to print.
     #[arg(long, default_value_t = 10)]
     pub top: usize,
@@ -70,7 +77,7 @@ pub struct ArrangeArgs {
 
 impl ArrangeArgs {
     /// `--max-tilt` as given (degrees), 180 when absent.
-    fn max_tilt_deg(&self) -> f64 {
+    pub(crate) fn max_tilt_deg(&self) -> f64 {
         self.max_tilt.unwrap_or(180.0)
     }
 
@@ -125,7 +132,7 @@ fn parse_scales(s: &str) -> Result<Vec<f64>> {
 }
 
 /// One arrangement evaluated in full, for the report and the pictures.
-struct Score {
+pub(crate) struct Score {
     n_s: usize,
     r_s: f64,
     /// Workspace objective: the smallest capacity margin over the workspace (N).
@@ -141,7 +148,7 @@ enum Points {
 }
 
 impl Score {
-    fn json(&self) -> Value {
+    pub(crate) fn json(&self) -> Value {
         json!({
             "n_s": self.n_s,
             "r_s": self.r_s,
@@ -153,7 +160,7 @@ impl Score {
     }
 
     /// `R_S` and, for the equilibrium objective, the least tilts, in words.
-    fn brief(&self) -> String {
+    pub(crate) fn brief(&self) -> String {
         match self.tilt {
             Some(t) => format!(
                 "N_S {:>5}, R_S {:>6.2} %, tilt {:.1}/{:.1}/{:.1} deg",
@@ -168,7 +175,7 @@ impl Score {
     }
 }
 
-fn score(robot: &Robot, opts: &SearchOptions) -> Score {
+pub(crate) fn score(robot: &Robot, opts: &SearchOptions) -> Score {
     let points = opts.grid.len() as f64;
     match opts.objective {
         Objective::Workspace => {
@@ -205,22 +212,26 @@ fn score(robot: &Robot, opts: &SearchOptions) -> Score {
 }
 
 /// One search and what it found.
-struct Study {
-    res: SearchResult,
-    secs: f64,
-    best: Ranked,
-    best_robot: Robot,
-    best_score: Score,
-    current: Score,
+pub(crate) struct Study {
+    pub(crate) res: SearchResult,
+    pub(crate) secs: f64,
+    pub(crate) best: Ranked,
+    pub(crate) best_robot: Robot,
+    pub(crate) best_score: Score,
+    pub(crate) current: Score,
+    /// `--refine`: the climbs from the search's best, and the seconds they took.
+    pub(crate) climbs: Vec<Climb>,
+    pub(crate) refine_secs: f64,
 }
 
-fn study(
+pub(crate) fn study(
     robot: &Robot,
     e: &Enumeration,
     ids: &[usize],
     opts: &SearchOptions,
     cancel: &AtomicBool,
     label: &str,
+    refine: usize,
 ) -> Result<Study> {
     tracing::info!(
         arrangements = ids.len(),
@@ -233,9 +244,11 @@ fn study(
     let res = search(robot, e, ids, opts, &|k| bar.inc(k), cancel);
     bar.finish_and_clear();
     let secs = start.elapsed().as_secs_f64();
-    let Some(best) = res.top.first().copied() else {
+    let Some(search_best) = res.top.first().copied() else {
         bail!("no arrangement was evaluated (cancelled at once?)");
     };
+    let (climbs, refine_secs) = run_climbs(robot, e, &res.top, opts, refine, cancel);
+    let best = overall_best(search_best, &climbs);
     let best_robot = robot
         .with_arrangement(e.arrangement(best.id))
         .map_err(|(f, r)| anyhow::anyhow!("{f}: {r}"))?;
@@ -248,6 +261,8 @@ fn study(
         best_robot,
         best_score,
         current,
+        climbs,
+        refine_secs,
     })
 }
 
@@ -310,12 +325,12 @@ pub fn run(a: ArrangeArgs) -> Result<()> {
     }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     match scales {
-        Some(s) => run_scales(&a, &robot, &e, &ids, &opts, &s, &cancel),
+        Some(s) => crate::cmd::arrange_scales::run_scales(&a, &robot, &e, &ids, &opts, &s, &cancel),
         None => run_one(&a, &robot, &text, &e, &ids, &opts, &cancel),
     }
 }
 
-fn describe(e: &Enumeration, id: usize) -> Vec<String> {
+pub(crate) fn describe(e: &Enumeration, id: usize) -> Vec<String> {
     let r = e.arrangement(id);
     (0..8)
         .map(|i| format!("A{}-R{}", r.exit[i] + 1, r.anchor[i] + 1))
@@ -323,7 +338,7 @@ fn describe(e: &Enumeration, id: usize) -> Vec<String> {
 }
 
 /// What the objective is called in titles and tables.
-fn objective_label(a: &ArrangeArgs, opts: &SearchOptions) -> String {
+pub(crate) fn objective_label(a: &ArrangeArgs, opts: &SearchOptions) -> String {
     match opts.objective {
         Objective::Workspace => format!("static workspace, {} mode, R = I", a.mode()),
         Objective::Equilibrium { .. } => {
@@ -332,7 +347,7 @@ fn objective_label(a: &ArrangeArgs, opts: &SearchOptions) -> String {
     }
 }
 
-fn common_json(
+pub(crate) fn common_json(
     a: &ArrangeArgs,
     robot: &Robot,
     e: &Enumeration,
@@ -371,7 +386,7 @@ fn run_one(
     opts: &SearchOptions,
     cancel: &AtomicBool,
 ) -> Result<()> {
-    let st = study(robot, e, ids, opts, cancel, "")?;
+    let st = study(robot, e, ids, opts, cancel, "", a.refine)?;
     let (best, res) = (st.best, &st.res);
     let what = objective_label(a, opts);
     let arr_png = a.out.join("best-arrangement.png");
@@ -414,6 +429,9 @@ fn run_one(
         ("best", st.best_score.json()),
         ("current", current_json),
         ("best_margin_min", json!(st.best_score.margin_min)),
+        ("best_id", json!(best.id)),
+        ("refine", climbs_json(e, &st.climbs, opts.grid.len())),
+        ("refine_seconds", json!(st.refine_secs)),
     ] {
         o.insert(k.to_string(), v);
     }
@@ -470,8 +488,13 @@ fn run_one(
             describe(e, r.id).join(" ")
         );
     }
-    println!("best arrangement:         {}", st.best_score.brief());
-    println!("config's own arrangement: {}", st.current.brief());
+    if !st.climbs.is_empty() {
+        for l in climbs_text(&st.climbs, st.refine_secs) {
+            println!("{l}");
+        }
+    }
+    println!("best arrangement (id {}): {}", best.id, st.best_score.brief());
+    println!("config's own arrangement:  {}", st.current.brief());
     println!(
         "wrote {}, {}, {}",
         a.out.join("results.json").display(),
@@ -484,106 +507,7 @@ fn run_one(
     Ok(())
 }
 
-/// `--plate-scale`: the study once per scale, on the scaled plate, against the config's
-/// own arrangement on that plate and on the unscaled one.
-fn run_scales(
-    a: &ArrangeArgs,
-    robot: &Robot,
-    e: &Enumeration,
-    ids: &[usize],
-    opts: &SearchOptions,
-    scales: &[f64],
-    cancel: &AtomicBool,
-) -> Result<()> {
-    let what = objective_label(a, opts);
-    let default = score(robot, opts);
-    let mut rows = Vec::new();
-    let mut human = Vec::new();
-    for &s in scales {
-        if cancel.load(Ordering::Relaxed) {
-            break;
-        }
-        let scaled = scaled_plate(robot, s)?;
-        let st = match study(&scaled, e, ids, opts, cancel, &format!("plate scale {s}")) {
-            // Ctrl-C before this scale found anything: report the scales done.
-            Err(_) if cancel.load(Ordering::Relaxed) => break,
-            r => r?,
-        };
-        let png = a.out.join(format!("best-arrangement-x{s}.png"));
-        plot_arrangement(
-            &st.best_robot,
-            &png,
-            &format!(
-                "{}: plate x{s}, best arrangement (id {}), {what}: R_S = {:.1} %",
-                robot.name,
-                st.best.id,
-                100.0 * st.best.ratio
-            ),
-        )?;
-        let radius = scaled
-            .anchor_candidates
-            .iter()
-            .map(|p| p.xy().norm())
-            .fold(0.0, f64::max);
-        let mut best_json = st.best_score.json();
-        best_json["id"] = json!(st.best.id);
-        best_json["cables"] = json!(describe(e, st.best.id));
-        rows.push(json!({
-            "scale": s,
-            "anchor_radius_max": radius,
-            "examined": st.res.examined,
-            "pruned": st.res.pruned,
-            "point_tests": st.res.point_tests,
-            "cancelled": st.res.cancelled,
-            "seconds": st.secs,
-            "best": best_json,
-            "top": st.res.top.iter().map(|r| json!({"id": r.id, "n_s": r.feasible, "r_s": r.ratio})).collect::<Vec<_>>(),
-            "current": st.current.json(),
-            "picture": png.display().to_string(),
-        }));
-        human.push((s, radius, st));
-    }
-    let mut doc = common_json(a, robot, e, ids, opts);
-    doc["default"] = {
-        let mut d = default.json();
-        d["id"] = json!(e.id_of(&robot.arrangement));
-        d
-    };
-    doc["scales"] = json!(rows);
-    std::fs::write(a.out.join("results.json"), serde_json::to_string_pretty(&doc)?)?;
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&doc)?);
-        return Ok(());
-    }
-    println!(
-        "{} of {} arrangements ({:?} set), {} points each, {what}",
-        ids.len(),
-        e.len(),
-        a.set,
-        opts.grid.len()
-    );
-    println!("default (config's arrangement, plate x1): {}", default.brief());
-    println!("scale  radius      id   best arrangement                                      config's arrangement on this plate     time");
-    for (s, radius, st) in &human {
-        println!(
-            "{:>5} {:>5.3} m {:>7}   {:<52}  {:<37} {:>6.1} s{}",
-            s,
-            radius,
-            st.best.id,
-            st.best_score.brief(),
-            st.current.brief(),
-            st.secs,
-            if st.res.cancelled { " (interrupted)" } else { "" }
-        );
-    }
-    for (s, _, st) in &human {
-        println!("  x{s}: {}", describe(e, st.best.id).join(" "));
-    }
-    println!("wrote {}", a.out.join("results.json").display());
-    Ok(())
-}
-
-fn plot_arrangement(robot: &Robot, png: &Path, title: &str) -> Result<()> {
+pub(crate) fn plot_arrangement(robot: &Robot, png: &Path, title: &str) -> Result<()> {
     let cand: Vec<[f64; 3]> = robot.anchor_candidates.iter().map(|p| [p.x, p.y, p.z]).collect();
     let exits: Vec<[f64; 3]> = robot.exit_points.iter().map(|p| [p.x, p.y, p.z]).collect();
     let centre = (robot.workspace_min + robot.workspace_max) / 2.0;

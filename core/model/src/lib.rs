@@ -17,6 +17,7 @@ pub mod error;
 pub mod kinematics;
 pub mod kinetostatics;
 pub mod plate_scale;
+pub mod refine;
 pub mod rewrite;
 pub mod robot;
 pub mod rotation;

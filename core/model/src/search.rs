@@ -219,6 +219,23 @@ pub fn search(
     progress: &(dyn Fn(u64) + Sync),
     cancel: &AtomicBool,
 ) -> SearchResult {
+    search_above(robot, enumeration, ids, opts, 0, progress, cancel)
+}
+
+/// [`search`] for arrangements that reach at least `floor` points only: the pruning bound
+/// starts at `floor` instead of rising from zero, so arrangements that cannot reach it are
+/// dropped as early as the points allow and never enter `top`. With `floor = 0` it is
+/// [`search`]. The local search ([`crate::refine`]) asks this of each neighbourhood, with
+/// `floor` one above the arrangement it is improving on.
+pub fn search_above(
+    robot: &Robot,
+    enumeration: &Enumeration,
+    ids: &[usize],
+    opts: &SearchOptions,
+    floor: usize,
+    progress: &(dyn Fn(u64) + Sync),
+    cancel: &AtomicBool,
+) -> SearchResult {
     let cache = match opts.objective {
         Objective::Workspace => Some(Cache::new(robot, &opts.grid, &opts.orientation)),
         Objective::Equilibrium { .. } => None,
@@ -228,7 +245,7 @@ pub fn search(
         Objective::Workspace => None,
     };
     let k = opts.top_k.max(1);
-    let need = AtomicUsize::new(0);
+    let need = AtomicUsize::new(floor);
     let top: Mutex<Vec<Ranked>> = Mutex::new(Vec::with_capacity(k + 1));
     let examined = AtomicUsize::new(0);
     let pruned = AtomicUsize::new(0);
@@ -281,6 +298,11 @@ pub fn search(
                     Outcome::Pruned => {
                         pruned.fetch_add(1, Ordering::Relaxed);
                     }
+                    // The last point can fail after the bound was checked: below the floor
+                    // is as good as pruned.
+                    Outcome::Counted(found) if found < floor => {
+                        pruned.fetch_add(1, Ordering::Relaxed);
+                    }
                     Outcome::Counted(found) => {
                         let mut t = top.lock().expect("no panics while holding the lock");
                         t.push(Ranked {
@@ -291,7 +313,7 @@ pub fn search(
                         t.sort_by(|a, b| b.feasible.cmp(&a.feasible).then(a.id.cmp(&b.id)));
                         t.truncate(k);
                         if t.len() == k {
-                            need.store(t[k - 1].feasible, Ordering::Relaxed);
+                            need.store(t[k - 1].feasible.max(floor), Ordering::Relaxed);
                         }
                     }
                 }

@@ -436,7 +436,21 @@ pub(super) fn nearest(pb: &Problem, th: &mut Vector3, s: &mut Vector8, iteration
         return f64::INFINITY;
     };
     let mut mu = 1e-4;
-    for _ in 0..200 {
+    // Merits of the last STALL accepted iterates: a run still far from balancing
+    // (|g| > STALL_G) that gained less than 5 % over them has stalled at a positive
+    // residual. A run heading for a zero residual converges superlinearly and never looks
+    // like that; stopping the others early makes "nothing balances here" cheap (it was
+    // most of the cost of such a point, 17 local solves: 3.3 → 1.0 ms, with the same
+    // verdict on 8,232 points of 24 arrangements, BENCHMARKS.md). The residual reported for
+    // an infeasible solve is then that of the stalled iterate, not a fully converged one.
+    const STALL: usize = 5;
+    const STALL_G: f64 = 1e-6;
+    let mut recent = [f64::INFINITY; STALL];
+    for k in 0..200 {
+        recent[k % STALL] = merit(&lin.g, th);
+        if k >= STALL && recent[k % STALL] > 0.95 * recent[(k + 1) % STALL] && lin.g.amax() > STALL_G {
+            break;
+        }
         *iterations += 1;
         let mut jm = SMatrix::<f64, 12, 11>::zeros();
         jm.fixed_view_mut::<9, 3>(0, 0).copy_from(&lin.gth);

@@ -1,0 +1,122 @@
+//! `cdpr arrange --plate-scale S1,S2,...`: the arrangement study repeated for plates whose
+//! anchor points are spread wider (or narrower), against the config's own arrangement.
+
+use crate::cmd::arrange::{
+    common_json, describe, objective_label, plot_arrangement, score, study, ArrangeArgs,
+};
+use crate::cmd::arrange_refine::climbs_json;
+use anyhow::Result;
+use cdpr_model::arrange::Enumeration;
+use cdpr_model::plate_scale::scaled_plate;
+use cdpr_model::search::SearchOptions;
+use cdpr_model::Robot;
+use serde_json::json;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// `--plate-scale`: the study once per scale, on the scaled plate, against the config's
+/// own arrangement on that plate and on the unscaled one.
+pub(crate) fn run_scales(
+    a: &ArrangeArgs,
+    robot: &Robot,
+    e: &Enumeration,
+    ids: &[usize],
+    opts: &SearchOptions,
+    scales: &[f64],
+    cancel: &AtomicBool,
+) -> Result<()> {
+    let what = objective_label(a, opts);
+    let default = score(robot, opts);
+    let mut rows = Vec::new();
+    let mut human = Vec::new();
+    for &s in scales {
+        if cancel.load(Ordering::Relaxed) {
+            break;
+        }
+        let scaled = scaled_plate(robot, s)?;
+        let st = match study(
+            &scaled,
+            e,
+            ids,
+            opts,
+            cancel,
+            &format!("plate scale {s}"),
+            a.refine,
+        ) {
+            // Ctrl-C before this scale found anything: report the scales done.
+            Err(_) if cancel.load(Ordering::Relaxed) => break,
+            r => r?,
+        };
+        let png = a.out.join(format!("best-arrangement-x{s}.png"));
+        plot_arrangement(
+            &st.best_robot,
+            &png,
+            &format!(
+                "{}: plate x{s}, best arrangement (id {}), {what}: R_S = {:.1} %",
+                robot.name,
+                st.best.id,
+                100.0 * st.best.ratio
+            ),
+        )?;
+        let radius = scaled
+            .anchor_candidates
+            .iter()
+            .map(|p| p.xy().norm())
+            .fold(0.0, f64::max);
+        let mut best_json = st.best_score.json();
+        best_json["id"] = json!(st.best.id);
+        best_json["cables"] = json!(describe(e, st.best.id));
+        rows.push(json!({
+            "scale": s,
+            "anchor_radius_max": radius,
+            "examined": st.res.examined,
+            "pruned": st.res.pruned,
+            "point_tests": st.res.point_tests,
+            "cancelled": st.res.cancelled,
+            "seconds": st.secs,
+            "best": best_json,
+            "top": st.res.top.iter().map(|r| json!({"id": r.id, "n_s": r.feasible, "r_s": r.ratio})).collect::<Vec<_>>(),
+            "current": st.current.json(),
+            "refine": climbs_json(e, &st.climbs, opts.grid.len()),
+            "picture": png.display().to_string(),
+        }));
+        human.push((s, radius, st));
+    }
+    let mut doc = common_json(a, robot, e, ids, opts);
+    doc["default"] = {
+        let mut d = default.json();
+        d["id"] = json!(e.id_of(&robot.arrangement));
+        d
+    };
+    doc["scales"] = json!(rows);
+    std::fs::write(a.out.join("results.json"), serde_json::to_string_pretty(&doc)?)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+        return Ok(());
+    }
+    println!(
+        "{} of {} arrangements ({:?} set), {} points each, {what}",
+        ids.len(),
+        e.len(),
+        a.set,
+        opts.grid.len()
+    );
+    println!("default (config's arrangement, plate x1): {}", default.brief());
+    println!("scale  radius      id   best arrangement                                      config's arrangement on this plate     time");
+    for (s, radius, st) in &human {
+        println!(
+            "{:>5} {:>5.3} m {:>7}   {:<52}  {:<37} {:>6.1} s{}",
+            s,
+            radius,
+            st.best.id,
+            st.best_score.brief(),
+            st.current.brief(),
+            st.secs,
+            if st.res.cancelled { " (interrupted)" } else { "" }
+        );
+    }
+    for (s, _, st) in &human {
+        println!("  x{s}: {}", describe(e, st.best.id).join(" "));
+    }
+    println!("wrote {}", a.out.join("results.json").display());
+    Ok(())
+}
