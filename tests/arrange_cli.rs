@@ -1,4 +1,4 @@
-//! `cdpr arrange --objective equilibrium` and `--plate-scale` as a user runs them, and
+//! `cdpr arrange --objective equilibrium`, `--refine` and `--plate-scale` as a user runs them, and
 //! their refusals of bad flag values.
 
 use serde_json::Value;
@@ -86,6 +86,60 @@ fn equilibrium_objective_ranks_and_the_written_config_agrees() {
     assert_eq!(wj["n_s"], top[0]["n_s"]);
     let text = std::fs::read_to_string(&cfg).unwrap();
     assert!(text.contains("--objective equilibrium --max-tilt 60"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `--refine`: climbs from the search's best and from the config's own arrangement; each
+/// ends no lower than it started, at a local optimum; the overall best is what the pictures
+/// and the written config use, and the written config's workspace is that count.
+#[test]
+fn refine_climbs_and_the_written_config_has_the_count_reported() {
+    let out = tmp("arr-refine");
+    let cfg = out.join("best.toml");
+    let o = cdpr(&[
+        "arrange",
+        "--grid",
+        "2,2,2",
+        "--sample",
+        "8",
+        "--top",
+        "2",
+        "--refine",
+        "1",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+        "--write-config",
+        cfg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let climbs = j["refine"].as_array().unwrap();
+    assert_eq!(climbs.len(), 2, "the search's best and the config's own");
+    assert_eq!(climbs[0]["start"]["id"], j["top"][0]["id"]);
+    assert_eq!(climbs[1]["start"]["id"], j["current"]["id"]);
+    let mut best = j["top"][0]["n_s"].as_u64().unwrap();
+    for c in climbs {
+        assert_eq!(c["local_optimum"], true);
+        assert!(c["best"]["n_s"].as_u64() >= c["start"]["n_s"].as_u64());
+        best = best.max(c["best"]["n_s"].as_u64().unwrap());
+    }
+    assert_eq!(j["best"]["n_s"].as_u64(), Some(best));
+    let w = cdpr(&[
+        "workspace",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--grid",
+        "2,2,2",
+        "--json",
+        "--out",
+        out.join("ws").to_str().unwrap(),
+    ]);
+    assert!(w.status.success(), "{}", String::from_utf8_lossy(&w.stderr));
+    let wj: Value = serde_json::from_slice(&w.stdout).unwrap();
+    assert_eq!(wj["n_s"].as_u64(), Some(best));
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    assert!(text.contains("--sample 8 --refine 1"), "{text}");
     let _ = std::fs::remove_dir_all(&out);
 }
 

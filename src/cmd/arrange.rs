@@ -49,10 +49,10 @@ pub struct ArrangeArgs {
     /// a fixed subset, to time or preview a long search.
     #[arg(long, value_name = "N")]
     pub sample: Option<usize>,
-    /// Then climb from each of the best N arrangements found: steepest ascent over
-    /// one-cable moves (swap two cables' anchors, or move a single cable to an unused
-    /// candidate) until no move improves. Ends at local optima, not a proven global one;
-    /// worth it after `--sample`. Ctrl-C stops it, keeping the best so far.
+    /// Then climb from each of the best N arrangements found, and from the config's own:
+    /// steepest ascent over one-cable moves (swap two cables' anchors, or move a single
+    /// cable to an unused candidate) until no move improves. Ends at local optima, not a
+    /// proven global one; worth it after `--sample`. Ctrl-C stops it, keeping the best so far.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub refine: usize,
     /// How many of the best arrangements to print.
@@ -247,13 +247,26 @@ pub(crate) fn study(
     let Some(search_best) = res.top.first().copied() else {
         bail!("no arrangement was evaluated (cancelled at once?)");
     };
-    let (climbs, refine_secs) = run_climbs(robot, e, &res.top, opts, refine, cancel);
+    let current = score(robot, opts);
+    // The climbs start from the best `refine` found and from the config's own arrangement
+    // (the design the user has, often the best place to improve from).
+    let mut starts: Vec<Ranked> = res.top.iter().take(refine).copied().collect();
+    if let Some(own) = e
+        .id_of(&robot.arrangement)
+        .filter(|id| refine > 0 && !starts.iter().any(|r| r.id == *id))
+    {
+        starts.push(Ranked {
+            id: own,
+            feasible: current.n_s,
+            ratio: current.r_s,
+        });
+    }
+    let (climbs, refine_secs) = run_climbs(robot, e, &starts, opts, starts.len(), cancel);
     let best = overall_best(search_best, &climbs);
     let best_robot = robot
         .with_arrangement(e.arrangement(best.id))
         .map_err(|(f, r)| anyhow::anyhow!("{f}: {r}"))?;
     let best_score = score(&best_robot, opts);
-    let current = score(robot, opts);
     Ok(Study {
         res,
         secs,
@@ -439,13 +452,19 @@ fn run_one(
     if let Some(path) = &a.write_config {
         let note = vec![
             format!(
-                "Arrangement found by `cdpr arrange --set {} --grid {} --objective {}{}`:",
+                "Arrangement found by `cdpr arrange --set {} --grid {} --objective {}{}{}{}`:",
                 doc["set"].as_str().unwrap_or(""),
                 a.grid,
                 a.objective.as_str(),
                 match opts.objective {
                     Objective::Workspace => format!(" --mode {}", a.mode()),
                     Objective::Equilibrium { .. } => format!(" --max-tilt {}", a.max_tilt_deg()),
+                },
+                a.sample.map_or(String::new(), |n| format!(" --sample {n}")),
+                if a.refine > 0 {
+                    format!(" --refine {}", a.refine)
+                } else {
+                    String::new()
                 }
             ),
             format!(

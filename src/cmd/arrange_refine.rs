@@ -12,8 +12,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// A climb stops at a local optimum long before this; the cap only bounds a pathological one.
 const MAX_ROUNDS: usize = 1_000;
 
-/// Climbs from each of the first `n` of `top` (best first), one after another (each round
-/// is parallel inside). Returns the climbs and the seconds they took.
+/// Climbs from each of the first `n` of `top`, one after another (each round is parallel
+/// inside). Returns the climbs and the seconds they took.
 pub(crate) fn run_climbs(
     robot: &Robot,
     e: &Enumeration,
@@ -92,7 +92,7 @@ pub(crate) fn climbs_json(e: &Enumeration, climbs: &[Climb], points: usize) -> V
 /// One line per climb, for people.
 pub(crate) fn climbs_text(climbs: &[Climb], secs: f64) -> Vec<String> {
     let mut out = vec![format!(
-        "local search from the best {} ({secs:.1} s; one cable move at a time, each end a local optimum, not proven global):",
+        "local search from {} starts ({secs:.1} s; one cable move at a time, each end a local optimum, not proven global):",
         climbs.len()
     )];
     for (k, c) in climbs.iter().enumerate() {
