@@ -10,7 +10,7 @@
 //! plate columns summed per loop (three loops, two single cables) and the weight's plate
 //! wrench. It has a solution iff `d(R) = det [M | w]` vanishes: the two-parameter family of
 //! equilibria is the zero surface of `d` in the ball of rotation vectors. The scan lays a
-//! cubic lattice over the ball `|θ| <= B`, locates every zero on a lattice edge by bisection,
+//! cubic lattice over the ball `|θ| <= B`, locates every zero on a lattice edge (regula falsi),
 //! solves `τ` there, and tries the in-bounds zeros in order of tilt: the first one the plate
 //! stays at (forward kinetostatics from its own motor coordinates comes back to it, all
 //! cables taut, stable) is the answer.
@@ -98,7 +98,7 @@ pub(crate) fn tensions_at(robot: &Robot, p: &Vector3, th: &Vector3) -> Option<[f
 
 /// Zeros of `d` on the edges of the lattice of spacing `h` over the cube of half-width
 /// `half` about `centre`, within the ball `|θ| <= bound` (nodes are evaluated out to
-/// `bound + 1.8 h`, so edges leaving the ball are seen), each located by bisection.
+/// `bound + 1.8 h`, so edges leaving the ball are seen), each located by [`root_on_edge`].
 pub(crate) fn crossings(
     robot: &Robot,
     p: &Vector3,

@@ -44,7 +44,11 @@ pub struct EquilibriumPoint {
 pub fn equilibrium_point(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64) -> EquilibriumPoint {
     let phi = Vector3::zeros();
     let m_ext = Vector3::zeros();
-    let inv = inverse(robot, p, &m_ext, &phi, None, &InverseOptions::default());
+    let opts = InverseOptions {
+        stop_stalled: true,
+        ..InverseOptions::default()
+    };
+    let inv = inverse(robot, p, &m_ext, &phi, None, &opts);
     let mut out = EquilibriumPoint {
         index,
         position: *p,
@@ -159,7 +163,10 @@ mod tests {
                 &Vector3::zeros(),
                 &Vector3::zeros(),
                 None,
-                &InverseOptions::default(),
+                &InverseOptions {
+                    stop_stalled: true,
+                    ..InverseOptions::default()
+                },
             );
             if !(inv.feasible && !inv.stability.stable && inv.theta_e <= bound) {
                 continue;

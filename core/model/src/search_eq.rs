@@ -5,8 +5,9 @@
 //! `cdpr workspace --mode equilibrium` reports for it.
 //!
 //! A point costs a cold inverse-kinetostatic solve (up to 16 restarts when nothing balances,
-//! the expensive case) and a forward re-check, about a thousand times a tension feasibility
-//! test (measured: 0.65–1.7 ms on one idle core, ~3 ms per thread with both cores busy).
+//! the expensive case) and a forward re-check, and where the least tilt is unstable the
+//! scan of [`crate::equilibrium_scan`] (measured 2026-12-17, release: ~1 ms where nothing
+//! balances, ~0.7 ms where the least tilt holds, ~7 ms where the scan runs).
 //! So the exact pruning of [`crate::search`] matters most here, and what makes it bite is
 //! the *order* of the points: an arrangement is dropped after `n - need + 1` failures, so
 //! the points visited first should be those likeliest to fail.

@@ -49,6 +49,12 @@ pub struct InverseOptions {
     /// Cold solves: when the least-tilt optimum found is unstable (the plate would not stay
     /// there under its own `q`), search the restarts for the least-tilt stable one.
     pub prefer_stable: bool,
+    /// Where the linearisation has no equilibrium in bounds, give up the search for the
+    /// nearest one once it has stalled far from balancing ([`super::sqp::nearest`]). Only a
+    /// yes/no is wanted there (the equilibrium workspace and its search): it makes "nothing
+    /// balances" ~3× cheaper with the same verdicts on the samples measured. Off for the
+    /// controllers, whose solves stay exactly as they were.
+    pub stop_stalled: bool,
 }
 
 impl Default for InverseOptions {
@@ -58,6 +64,7 @@ impl Default for InverseOptions {
             restarts: true,
             stability: true,
             prefer_stable: true,
+            stop_stalled: false,
         }
     }
 }
@@ -330,7 +337,7 @@ fn solve_once(pb: &Problem, phi: &Vector3, st: Start, opts: &InverseOptions) -> 
         let Some((dz, lam_new, newton)) = sqp_step(pb, &lin, &th, &s, curv.as_ref()) else {
             // The linearisation has no equilibrium in bounds: look for the nearest one; if it
             // balances after all, carry on from there (once), else report infeasibility.
-            let res = nearest(pb, &mut th, &mut s, &mut iterations);
+            let res = nearest(pb, &mut th, &mut s, &mut iterations, opts.stop_stalled);
             if res <= TOL_G && !restored {
                 restored = true;
                 newton_ok = false;
@@ -382,7 +389,7 @@ fn solve_once(pb: &Problem, phi: &Vector3, st: Start, opts: &InverseOptions) -> 
     }
     if status == InverseStatus::MaxIterations && pb.lin(&th, &s).is_some_and(|l| l.g.amax() > TOL_G) {
         // Out of iterations away from any equilibrium: report the nearest instead.
-        nearest(pb, &mut th, &mut s, &mut iterations);
+        nearest(pb, &mut th, &mut s, &mut iterations, opts.stop_stalled);
         status = InverseStatus::Infeasible;
     }
     finish(pb, phi, th, s, lam, status, iterations, opts)

@@ -428,7 +428,13 @@ fn qp2(qm: &Matrix2, c: &Vector2, a: &[Vector2; 16], b: &[f64; 16]) -> Option<Ve
 /// Bounded Levenberg–Marquardt on `|g|^2 + rho |theta|^2` with `s` clamped to its bounds:
 /// the nearest equilibrium when none is feasible (a tiny `rho` picks the least tilt among
 /// equally good ones). Returns the final max-norm residual.
-pub(super) fn nearest(pb: &Problem, th: &mut Vector3, s: &mut Vector8, iterations: &mut usize) -> f64 {
+pub(super) fn nearest(
+    pb: &Problem,
+    th: &mut Vector3,
+    s: &mut Vector8,
+    iterations: &mut usize,
+    stop_stalled: bool,
+) -> f64 {
     const RHO: f64 = 1e-8;
     let sr = RHO.sqrt();
     let merit = |g: &Vector9, th: &Vector3| g.norm_squared() + RHO * th.norm_squared();
@@ -436,9 +442,9 @@ pub(super) fn nearest(pb: &Problem, th: &mut Vector3, s: &mut Vector8, iteration
         return f64::INFINITY;
     };
     let mut mu = 1e-4;
-    // Merits of the last STALL accepted iterates: a run still far from balancing
-    // (|g| > STALL_G) that gained less than 5 % over them has stalled at a positive
-    // residual. A run heading for a zero residual converges superlinearly and never looks
+    // With `stop_stalled`: merits of the last STALL accepted iterates. A run still far
+    // from balancing (|g| > STALL_G) that gained less than 5 % over them has stalled at a
+    // positive residual. A run heading for a zero residual converges superlinearly and never looks
     // like that; stopping the others early makes "nothing balances here" cheap (it was
     // most of the cost of such a point, 17 local solves: 3.3 → 1.0 ms, with the same
     // verdict on 8,232 points of 24 arrangements, BENCHMARKS.md). The residual reported for
@@ -448,7 +454,11 @@ pub(super) fn nearest(pb: &Problem, th: &mut Vector3, s: &mut Vector8, iteration
     let mut recent = [f64::INFINITY; STALL];
     for k in 0..200 {
         recent[k % STALL] = merit(&lin.g, th);
-        if k >= STALL && recent[k % STALL] > 0.95 * recent[(k + 1) % STALL] && lin.g.amax() > STALL_G {
+        if stop_stalled
+            && k >= STALL
+            && recent[k % STALL] > 0.95 * recent[(k + 1) % STALL]
+            && lin.g.amax() > STALL_G
+        {
             break;
         }
         *iterations += 1;
