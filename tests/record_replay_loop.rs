@@ -195,8 +195,11 @@ fn record_play_record_gives_the_same_messages_and_timing() {
         span_a * 1e-9,
         span_b * 1e-9
     );
+    // The median gap is paced per message, so a loaded machine (CI building and testing on
+    // two cores) moves it more than the span: 877 vs 1,115 µs was seen there. Within a half
+    // still tells a paced replay from an unpaced one (which has gaps of microseconds).
     assert!(
-        (mb - ma).abs() <= 0.2 * ma,
+        (mb - ma).abs() <= 0.5 * ma,
         "median inter-arrival {mb} vs {ma} ns"
     );
     assert!(
