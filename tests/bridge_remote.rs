@@ -142,11 +142,12 @@ fn one_operator_holds_control_others_are_refused_and_its_disappearance_stops_the
     assert!(e.message.as_deref().unwrap_or("").contains("alice"), "{e:?}");
 
     // Alice drives.
-    let x0 = state
-        .drain()
-        .pop()
-        .map(|t| t.commanded_position[0])
-        .unwrap_or(f64::NAN);
+    // The newest sample; when none arrived since the last wait, the next one (a NaN here
+    // would make the wait below unsatisfiable).
+    let x0 = match state.drain().pop() {
+        Some(t) => t.commanded_position[0],
+        None => state_until(&state, "telemetry", || {}, |_| true).commanded_position[0],
+    };
     state_until(
         &state,
         "alice's motion",
