@@ -19,6 +19,23 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// `N_S` that `cdpr workspace` reports for the config `cfg` with `args` (output under `out`).
+fn workspace_n_s(cfg: &std::path::Path, out: &std::path::Path, args: &[&str]) -> Value {
+    let ws = out.join("ws");
+    let base = [
+        "workspace",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--json",
+        "--out",
+        ws.to_str().unwrap(),
+    ];
+    let w = cdpr(&[&base[..], args].concat());
+    assert!(w.status.success(), "{}", String::from_utf8_lossy(&w.stderr));
+    let wj: Value = serde_json::from_slice(&w.stdout).unwrap();
+    wj["n_s"].clone()
+}
+
 const LIFTING: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/lifting-loops.toml");
 
 /// The equilibrium objective on a tiny grid and a fixed subset: ranked results, pictures,
@@ -67,23 +84,12 @@ fn equilibrium_objective_ranks_and_the_written_config_agrees() {
     for f in ["results.json", "best-arrangement.png", "best-workspace.png"] {
         assert!(out.join(f).exists(), "{f}");
     }
-    let w = cdpr(&[
-        "workspace",
-        "--mode",
-        "equilibrium",
-        "--max-tilt",
-        "60",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--grid",
-        "1,1,1",
-        "--json",
-        "--out",
-        out.join("ws").to_str().unwrap(),
-    ]);
-    assert!(w.status.success(), "{}", String::from_utf8_lossy(&w.stderr));
-    let wj: Value = serde_json::from_slice(&w.stdout).unwrap();
-    assert_eq!(wj["n_s"], top[0]["n_s"]);
+    let n_s = workspace_n_s(
+        &cfg,
+        &out,
+        &["--mode", "equilibrium", "--max-tilt", "60", "--grid", "1,1,1"],
+    );
+    assert_eq!(n_s, top[0]["n_s"]);
     let text = std::fs::read_to_string(&cfg).unwrap();
     assert!(text.contains("--objective equilibrium --max-tilt 60"));
     let _ = std::fs::remove_dir_all(&out);
@@ -125,19 +131,10 @@ fn refine_climbs_and_the_written_config_has_the_count_reported() {
         best = best.max(c["best"]["n_s"].as_u64().unwrap());
     }
     assert_eq!(j["best"]["n_s"].as_u64(), Some(best));
-    let w = cdpr(&[
-        "workspace",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--grid",
-        "2,2,2",
-        "--json",
-        "--out",
-        out.join("ws").to_str().unwrap(),
-    ]);
-    assert!(w.status.success(), "{}", String::from_utf8_lossy(&w.stderr));
-    let wj: Value = serde_json::from_slice(&w.stdout).unwrap();
-    assert_eq!(wj["n_s"].as_u64(), Some(best));
+    assert_eq!(
+        workspace_n_s(&cfg, &out, &["--grid", "2,2,2"]).as_u64(),
+        Some(best)
+    );
     let text = std::fs::read_to_string(&cfg).unwrap();
     assert!(text.contains("--sample 8 --refine 1"), "{text}");
     let _ = std::fs::remove_dir_all(&out);

@@ -261,7 +261,7 @@ pub(crate) fn study(
             ratio: current.r_s,
         });
     }
-    let (climbs, refine_secs) = run_climbs(robot, e, &starts, opts, starts.len(), cancel);
+    let (climbs, refine_secs) = run_climbs(robot, e, &starts, opts, cancel);
     let best = overall_best(search_best, &climbs);
     let best_robot = robot
         .with_arrangement(e.arrangement(best.id))

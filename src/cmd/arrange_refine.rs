@@ -12,19 +12,18 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// A climb stops at a local optimum long before this; the cap only bounds a pathological one.
 const MAX_ROUNDS: usize = 1_000;
 
-/// Climbs from each of the first `n` of `top`, one after another (each round is parallel
-/// inside). Returns the climbs and the seconds they took.
+/// Climbs from each of `starts`, one after another (each round is parallel inside).
+/// Returns the climbs and the seconds they took.
 pub(crate) fn run_climbs(
     robot: &Robot,
     e: &Enumeration,
-    top: &[Ranked],
+    starts: &[Ranked],
     opts: &SearchOptions,
-    n: usize,
     cancel: &AtomicBool,
 ) -> (Vec<Climb>, f64) {
     let t0 = std::time::Instant::now();
     let mut out: Vec<Climb> = Vec::new();
-    for (k, start) in top.iter().take(n).enumerate() {
+    for (k, start) in starts.iter().enumerate() {
         if cancel.load(Ordering::Relaxed) {
             break;
         }
@@ -33,7 +32,7 @@ pub(crate) fn run_climbs(
             n_s = start.feasible,
             "climb {} of {}",
             k + 1,
-            n.min(top.len())
+            starts.len()
         );
         let c = climb(
             robot,

@@ -114,13 +114,12 @@ pub fn climb(
                 c.best = *b;
                 c.path.push(*b);
             }
-            _ => {
-                c.local_optimum = true;
-                round(&c);
-                break;
-            }
+            _ => c.local_optimum = true,
         }
         round(&c);
+        if c.local_optimum {
+            break;
+        }
     }
     c
 }
