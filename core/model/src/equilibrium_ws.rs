@@ -4,15 +4,12 @@
 //!
 //! The paper's workspace fixes the orientation (`R = I`) and leaves the sphere moment free
 //! (plate mode): a position counts even when the plate could never hang level there. This
-//! one asks what the under-actuated robot can really do: inverse kinetostatics finds the
-//! least-tilt equilibrium (preferring stable ones), and each accepted point is re-checked by
-//! forward kinetostatics from the motor coordinates it implies: the plate must come back to
-//! the same pose, with every cable taut and within bounds. Where the least-tilt equilibrium
-//! is unstable, a scan of the family of equilibria ([`crate::equilibrium_scan`]) looks for a
-//! stable one at a larger tilt within the bound.
+//! one asks what the under-actuated robot can really do. The family of equilibria at the
+//! position is searched ([`crate::equilibrium_family`]), and every equilibrium accepted is
+//! re-checked by forward kinetostatics from the motor coordinates it implies: the plate
+//! must come back to the same pose, with every cable taut and within bounds, and stable.
 
-use crate::kinematics::Pose;
-use crate::kinetostatics::{forward, inverse, ForwardOptions, Guess, InverseOptions};
+use crate::equilibrium_family::search_family;
 use crate::robot::Robot;
 use crate::workspace::Grid;
 use crate::{Matrix3, Vector3, Vector8};
@@ -25,11 +22,13 @@ pub struct EquilibriumPoint {
     /// A stable equilibrium in bounds exists, with tilt within the limit, confirmed by
     /// forward kinetostatics.
     pub feasible: bool,
-    /// Least tilt found (rad); NaN when inverse kinetostatics found no equilibrium in bounds.
+    /// Least tilt found (rad): of the stable equilibrium when `feasible`, else of the least
+    /// tilted in-bounds one found; NaN when none was found.
     pub tilt: f64,
-    /// The plate orientation of that least-tilt equilibrium (meaningful when `balanced`).
+    /// The plate orientation of that equilibrium (meaningful when `balanced`).
     pub orientation: Matrix3,
-    /// Inverse kinetostatics found an equilibrium in bounds (stable or not).
+    /// An equilibrium in bounds was found (stable or not; with a tilt bound, on the sheets
+    /// of the family that come near it).
     pub balanced: bool,
     /// ... and it is stable.
     pub stable: bool,
@@ -40,58 +39,48 @@ pub struct EquilibriumPoint {
     pub margin: f64,
 }
 
-/// Evaluates one position. `max_tilt` in radians.
+/// Evaluates one position. `max_tilt` in radians. The least tilt found is reported (the
+/// family search generates every candidate, and the one that holds is then lowered by the
+/// least-tilt solver where it can be).
 pub fn equilibrium_point(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64) -> EquilibriumPoint {
-    let phi = Vector3::zeros();
-    let m_ext = Vector3::zeros();
-    let opts = InverseOptions {
-        stop_stalled: true,
-        ..InverseOptions::default()
-    };
-    let inv = inverse(robot, p, &m_ext, &phi, None, &opts);
+    point_of(robot, index, p, max_tilt, true)
+}
+
+/// Whether position `p` belongs to the equilibrium workspace: the verdict of
+/// [`equilibrium_point`], sooner (the first candidate that holds ends the search).
+pub fn feasible(robot: &Robot, p: &Vector3, max_tilt: f64) -> bool {
+    search_family(robot, p, max_tilt, false).stable.is_some()
+}
+
+fn point_of(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64, least: bool) -> EquilibriumPoint {
+    let f = search_family(robot, p, max_tilt, least);
     let mut out = EquilibriumPoint {
         index,
         position: *p,
         feasible: false,
         tilt: f64::NAN,
-        orientation: inv.pose.r,
-        balanced: inv.feasible,
-        stable: inv.feasible && inv.stability.stable,
+        orientation: Matrix3::identity(),
+        balanced: f.least_balanced.is_some(),
+        stable: false,
         confirmed: false,
-        tensions: inv.tensions,
+        tensions: Vector8::from_element(f64::NAN),
         margin: f64::NAN,
     };
-    if !inv.feasible {
-        return out;
+    if let Some((tilt, r, t)) = f.least_balanced {
+        out.tilt = tilt;
+        out.orientation = r;
+        out.tensions = t;
+        out.margin = robot.tension_margin(&t);
     }
-    out.tilt = inv.theta_e;
-    out.margin = robot.tension_margin(&inv.tensions);
-    if out.stable {
-        let guess = Guess::from_pose(robot, &Pose { p: *p, r: inv.pose.r }, &phi, &m_ext);
-        let f = forward(robot, &inv.q, &m_ext, &guess, &ForwardOptions::default());
-        let tol_t = 1e-6 * robot.mass * robot.gravity;
-        out.confirmed = f.converged
-            && f.n_slack() == 0
-            && f.stability.stable
-            && (f.pose.p - p).norm() < 1e-6
-            && (f.pose.r - inv.pose.r).norm() < 1e-6
-            && (f.tensions - inv.tensions).amax() < tol_t.max(1e-6);
-    }
-    out.feasible = out.stable && out.confirmed && out.tilt <= max_tilt;
-    if !out.feasible {
-        // The least-tilt equilibrium is unstable (or over the bound while an unstable one
-        // is under it): a stable one at a larger tilt within the bound may still exist,
-        // and no restart of the least-tilt solver finds it (it is not an optimum of that
-        // problem).
-        if let Some(s) = crate::equilibrium_scan::stable_scan(robot, p, max_tilt) {
-            out.orientation = s.pose.r;
-            out.tensions = s.tensions;
-            out.tilt = s.tilt;
-            out.stable = true;
-            out.confirmed = true;
-            out.margin = robot.tension_margin(&s.tensions);
-            out.feasible = true;
-        }
+    if let Some(s) = f.stable {
+        out.balanced = true;
+        out.stable = true;
+        out.confirmed = true;
+        out.feasible = true;
+        out.tilt = s.tilt;
+        out.orientation = s.pose.r;
+        out.tensions = s.tensions;
+        out.margin = robot.tension_margin(&s.tensions);
     }
     out
 }
@@ -114,6 +103,8 @@ mod brute;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kinematics::Pose;
+    use crate::kinetostatics::{forward, inverse, ForwardOptions, Guess, InverseOptions};
 
     fn lifting() -> Robot {
         Robot::from_toml_str(
@@ -146,11 +137,12 @@ mod tests {
         assert!(any > 0, "the lifting-loops robot has an equilibrium workspace");
     }
 
-    /// Where the least-tilt equilibrium is unstable, the scan finds stable ones at a larger
-    /// tilt on the default robot (whose least-tilt equilibria are mostly unstable), and the
-    /// plate stays there: forward kinetostatics from their own motor coordinates returns them.
+    /// Where the least-tilt equilibrium is unstable, the workspace finds stable ones at a
+    /// larger tilt on the default robot (whose least-tilt equilibria are mostly unstable),
+    /// and the plate stays there: forward kinetostatics from their own motor coordinates
+    /// returns them.
     #[test]
-    fn the_scan_finds_stable_equilibria_beyond_an_unstable_least_tilt() {
+    fn stable_equilibria_are_found_beyond_an_unstable_least_tilt() {
         let robot = Robot::default_robot();
         let grid = Grid::of(&robot, [3, 3, 2]);
         let bound = 20f64.to_radians();
@@ -184,7 +176,44 @@ mod tests {
             assert!(f.converged && f.stability.stable && f.n_slack() == 0, "point {i}");
             assert!((f.pose.r - e.orientation).norm() < 1e-6, "point {i}");
         }
-        assert!(rescued > 0, "no point needed the scan");
+        assert!(rescued > 0, "no point had an unstable least tilt");
+    }
+
+    /// The family search reaches equilibria that least-tilt inverse kinetostatics with all
+    /// its restarts (cold starts within 52° of level) does not: the plate stays at each of
+    /// them (forward kinetostatics from its own motor coordinates), and the fast verdict of
+    /// [`feasible`] is the reported one.
+    #[test]
+    fn the_family_reaches_equilibria_the_restarts_miss_and_the_fast_verdict_agrees() {
+        let robot = Robot::default_robot();
+        let grid = Grid::of(&robot, [3, 3, 3]);
+        let free = std::f64::consts::PI;
+        let mut beyond = 0;
+        for i in 0..grid.len() {
+            let p = grid.point(i);
+            let e = equilibrium_point(&robot, i, &p, free);
+            assert_eq!(e.feasible, feasible(&robot, &p, free), "point {i}");
+            let inv = inverse(
+                &robot,
+                &p,
+                &Vector3::zeros(),
+                &Vector3::zeros(),
+                None,
+                &InverseOptions::default(),
+            );
+            if !e.feasible || inv.feasible {
+                continue;
+            }
+            beyond += 1;
+            let pose = Pose { p, r: e.orientation };
+            let q = robot.motor_coordinates(&pose, &Vector3::zeros()).unwrap();
+            let guess = Guess::from_pose(&robot, &pose, &Vector3::zeros(), &Vector3::zeros());
+            let f = forward(&robot, &q, &Vector3::zeros(), &guess, &ForwardOptions::default());
+            assert!(f.converged && f.stability.stable && f.n_slack() == 0, "point {i}");
+            assert!((f.pose.r - e.orientation).norm() < 1e-6, "point {i}");
+            assert!(e.margin >= -1e-9, "point {i}: tensions in bounds");
+        }
+        assert!(beyond > 0, "no point beyond the restarts' reach");
     }
 
     /// A position where the weight cannot be balanced at any orientation within bounds is

@@ -1,7 +1,7 @@
 //! Brute-force checks of the equilibrium workspace (issue 9): every accepted point really
 //! has a stable equilibrium in bounds (forward kinetostatics from its motor coordinates,
 //! re-run here), and every rejected point has none within the tilt bound, found by scanning
-//! the plate orientations exhaustively instead of by the SQP of inverse kinetostatics.
+//! the plate orientations exhaustively instead of by the family search of the workspace.
 //!
 //! The scan. With the sphere free (`m_ext = 0`) the three wrist rows of `W t + w_e = 0`
 //! read `W_c t = 0` (`R J_w^-T` is invertible): each loop's two strands carry one tension.
@@ -36,6 +36,7 @@
 
 use super::*;
 use crate::equilibrium_scan::{crossings, groups, tensions_at};
+use crate::kinematics::Pose;
 use crate::kinetostatics::{forward, ForwardOptions, Guess};
 use crate::rotation::{exp_so3, theta_e};
 use crate::workspace::Grid;
@@ -266,8 +267,8 @@ fn check(robot: &Robot, bound: f64) -> Tally {
 
 /// Points rejected have no equilibrium the scan can find: on the lifting-loops robot (whose
 /// equilibria are mostly stable) none has a stable in-bounds equilibrium within 20 deg; on
-/// both it and the default robot (mostly unstable equilibria), wherever inverse
-/// kinetostatics found no equilibrium in bounds at all, the scan finds none either.
+/// both it and the default robot (mostly unstable equilibria), wherever the workspace
+/// found no equilibrium in bounds at all, the scan finds none either.
 #[test]
 fn rejected_points_have_no_equilibrium_the_scan_can_find() {
     let bound = 20f64.to_radians();
@@ -284,8 +285,8 @@ fn rejected_points_have_no_equilibrium_the_scan_can_find() {
 /// are mostly unstable. At point 26 ((2.57, 2.23, 1.95) m) the least-tilt in-bounds
 /// equilibrium is unstable while a stable one exists at about 18 deg: inverse kinetostatics
 /// alone rejected it (the least-tilt *stable* equilibrium is not an optimum of its
-/// problem); the workspace's own scan (`equilibrium_scan`, coarser than this one) now
-/// finds it.
+/// problem), and so do the family's samples; the workspace's fallback scan
+/// (`equilibrium_scan`, coarser than this one) finds it.
 #[test]
 fn default_robot_rejections_have_no_stable_equilibrium() {
     let c = check(&Robot::default_robot(), 20f64.to_radians());

@@ -11,6 +11,7 @@
 pub mod arrange;
 pub mod config;
 pub mod control;
+pub mod equilibrium_family;
 pub mod equilibrium_scan;
 pub mod equilibrium_ws;
 pub mod error;
@@ -28,6 +29,7 @@ pub mod shaping;
 pub mod sim;
 pub mod tension;
 pub mod trajectory;
+pub mod wahba;
 pub mod workspace;
 pub mod wrist;
 

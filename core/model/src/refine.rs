@@ -1,11 +1,11 @@
 //! Local search over arrangements: hill-climbing from the best arrangements a (sampled)
 //! search found, one cable move at a time.
 //!
-//! Why: the equilibrium objective costs about a millisecond per point, so the whole reduced
-//! set takes about a day (BENCHMARKS.md) and a preview evaluates a sample of a few hundred
-//! arrangements. The best of a sample is rarely the best nearby: arrangements that differ by
-//! one cable move mostly share their good points. Climbing from it finds better designs
-//! in minutes. It proves nothing about the global optimum (only the exhaustive search does),
+//! Why: the equilibrium objective costs tens of microseconds per point, so the whole reduced
+//! set takes about an hour (BENCHMARKS.md), and a preview evaluates a sample of a few
+//! hundred arrangements. The best of a sample is rarely the best nearby: arrangements that
+//! differ by one cable move mostly share their good points. Climbing from it finds better
+//! designs in a minute or two. It proves nothing about the global optimum (only the exhaustive search does),
 //! and the report says so; what it guarantees is that the arrangement it ends on is a *local*
 //! optimum — no single move improves it — with a count equal to a full evaluation.
 //!

@@ -1,13 +1,15 @@
 //! The equilibrium objective of the arrangement search: how many grid points of an
 //! arrangement have a stable equilibrium with tensions in bounds and tilt within the bound,
-//! the plate orientation free — exactly [`crate::equilibrium_ws::equilibrium_point`], point
-//! by point, so the search's count of a fully evaluated arrangement is the `N_S` that
+//! the plate orientation free — exactly the verdict of
+//! [`crate::equilibrium_ws::equilibrium_point`], point by point (through
+//! [`crate::equilibrium_ws::feasible`], which stops at the first equilibrium that holds),
+//! so the search's count of a fully evaluated arrangement is the `N_S` that
 //! `cdpr workspace --mode equilibrium` reports for it.
 //!
-//! A point costs a cold inverse-kinetostatic solve (up to 16 restarts when nothing balances,
-//! the expensive case) and a forward re-check, and where the least tilt is unstable the
-//! scan of [`crate::equilibrium_scan`] (measured 2026-12-17, release: ~1 ms where nothing
-//! balances, ~0.7 ms where the least tilt holds, ~7 ms where the scan runs).
+//! A point costs a search of the family of equilibria ([`crate::equilibrium_family`]): a
+//! few dozen small Newton solves and forward checks, 50–70 µs on average per thread in
+//! release (measured 2026-12-17 by `cargo bench -p cdpr-model --bench arrange_equilibrium`,
+//! which prints it), more where its lattice-scan fallback runs.
 //! So the exact pruning of [`crate::search`] matters most here, and what makes it bite is
 //! the *order* of the points: an arrangement is dropped after `n - need + 1` failures, so
 //! the points visited first should be those likeliest to fail.
@@ -26,7 +28,7 @@
 //! balance under the under-actuation (equal strand tensions in every loop), and we know no
 //! cheap relaxation of it that holds for every orientation.
 
-use crate::equilibrium_ws::equilibrium_point;
+use crate::equilibrium_ws::feasible;
 use crate::robot::Robot;
 use crate::search::{boundary_first, Outcome};
 use crate::workspace::Grid;
@@ -91,7 +93,7 @@ pub(crate) fn count_equilibrium(
             return Outcome::Cancelled;
         }
         *tests += 1;
-        if equilibrium_point(robot, j, &shared.positions[j], max_tilt).feasible {
+        if feasible(robot, &shared.positions[j], max_tilt) {
             found += 1;
         } else {
             shared.fails[j].fetch_add(1, Ordering::Relaxed);
