@@ -8,7 +8,8 @@
 //! and the time the whole reduced set would take at the same rate (an extrapolation: the
 //! pruning bound of a full run starts from the same kind of arrangements, so the rate per
 //! arrangement is comparable, but the bound of a full run can end higher, so it is an upper
-//! estimate).
+//! estimate: with no tilt bound, 240 arrangements extrapolated to 66 min and the whole set
+//! took 29 min, 554 point searches per arrangement against the sample's 751).
 
 use cdpr_model::arrange::{Enumeration, SingleSet};
 use cdpr_model::search::{all_ids, search, strided_ids, Objective, SearchOptions};

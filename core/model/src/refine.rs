@@ -2,7 +2,7 @@
 //! search found, one cable move at a time.
 //!
 //! Why: the equilibrium objective costs tens of microseconds per point, so the whole reduced
-//! set takes about an hour (BENCHMARKS.md), and a preview evaluates a sample of a few
+//! set takes half an hour (BENCHMARKS.md), and a preview evaluates a sample of a few
 //! hundred arrangements. The best of a sample is rarely the best nearby: arrangements that
 //! differ by one cable move mostly share their good points. Climbing from it finds better
 //! designs in a minute or two. It proves nothing about the global optimum (only the exhaustive search does),
