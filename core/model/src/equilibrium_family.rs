@@ -51,9 +51,8 @@
 //! solver where it can be), not a proven optimum. The brute-force scan of the tests
 //! (`equilibrium_ws_brute.rs`) checks the rejected points.
 
-use crate::equilibrium_scan::{stable_scan, StableFound, SCAN_MAX_TILT};
-use crate::kinematics::Pose;
-use crate::kinetostatics::{inverse, InverseOptions, InverseSolution, InverseStatus, Stability};
+use crate::equilibrium_scan::{held, stable_scan, StableFound, SCAN_MAX_TILT};
+use crate::kinetostatics::{inverse_from, InverseOptions, InverseStatus, WarmStart};
 use crate::robot::Robot;
 use crate::rotation::{exp_so3, theta_e};
 use crate::sim::log_so3;
@@ -87,40 +86,25 @@ const POLISH_WINDOW: f64 = 0.17;
 
 /// Least-tilt inverse kinetostatics from an in-bounds equilibrium of the family, then the
 /// same forward check as every candidate.
-fn polish(site: &Site, p: &Vector3, r: &Matrix3, tau: &Vector5, bound: f64) -> Option<StableFound> {
-    let robot = site.robot;
-    let tensions = site.spread(tau);
-    let rotation = log_so3(r);
-    let phi = Vector3::zeros();
-    let pose = Pose { p: *p, r: *r };
-    let guess = InverseSolution {
-        pose,
-        rotation,
-        theta_e: theta_e(r),
-        phi,
-        tensions,
-        q: robot.motor_coordinates(&pose, &phi).ok()?,
-        feasible: true,
-        status: InverseStatus::MaxIterations,
-        residual: 0.0,
-        iterations: 0,
-        at_min: [false; N_CABLES],
-        at_max: [false; N_CABLES],
+fn polish(robot: &Robot, p: &Vector3, r: &Matrix3, tensions: &Vector8, bound: f64) -> Option<StableFound> {
+    let start = WarmStart {
+        rotation: log_so3(r),
+        tensions: *tensions,
         multipliers: Vector9::zeros(),
-        stability: Stability::unknown(),
+        optimal: false,
     };
     let opts = InverseOptions {
         restarts: false,
         stop_stalled: true,
         ..InverseOptions::default()
     };
-    let inv = inverse(robot, p, &Vector3::zeros(), &phi, Some(&guess), &opts);
+    let z = Vector3::zeros();
+    let inv = inverse_from(robot, p, &z, &z, start, &opts);
     if !(inv.feasible && inv.status == InverseStatus::Optimal && inv.stability.stable && inv.theta_e <= bound)
     {
         return None;
     }
-    let tau = site.gather(&inv.tensions);
-    site.confirm(p, &inv.pose.r, &tau, bound)
+    held(robot, p, &inv.pose.r, &inv.tensions, bound)
 }
 
 /// Orientations (axis, angle in rad) at which the directions are frozen when neither the
@@ -214,15 +198,13 @@ pub fn search_family(robot: &Robot, p: &Vector3, bound: f64, least: bool) -> Fam
     }
     seeds.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut cands: Vec<(f64, Matrix3, Vector5)> = Vec::new();
-    let mut lowest_in: Option<(f64, Matrix3, Vector5)> = None;
     let mut tried: Vec<Matrix3> = Vec::new();
     let mut consider = |r: Matrix3, tau: Vector5, out: &mut FamilySearch| -> bool {
         if !site.in_bounds(&tau) {
             return false;
         }
         let t = theta_e(&r);
-        if lowest_in.is_none_or(|(lt, _, _)| t < lt) {
-            lowest_in = Some((t, r, tau));
+        if out.least_balanced.is_none_or(|(lt, _, _)| t < lt) {
             out.least_balanced = Some((t, r, site.spread(&tau)));
         }
         if t > bound {
@@ -256,7 +238,6 @@ pub fn search_family(robot: &Robot, p: &Vector3, bound: f64, least: bool) -> Fam
         let Some((rc, tc)) = site.project(r_seed, tau_seed, [false; 5]) else {
             continue;
         };
-
         if consider(rc, tc, &mut out) {
             return out;
         }
@@ -345,8 +326,7 @@ pub fn search_family(robot: &Robot, p: &Vector3, bound: f64, least: bool) -> Fam
         if let Some(s) = site.confirm(p, &r, &tau, bound) {
             // The least-tilt solver may lower it further (reported, not needed for the
             // verdict).
-            let tau = site.gather(&s.tensions);
-            out.stable = match polish(&site, p, &s.pose.r, &tau, bound) {
+            out.stable = match polish(robot, p, &s.pose.r, &s.tensions, bound) {
                 Some(lower) if lower.tilt < s.tilt => Some(lower),
                 _ => Some(s),
             };
@@ -356,10 +336,10 @@ pub fn search_family(robot: &Robot, p: &Vector3, bound: f64, least: bool) -> Fam
     // Samples land a few degrees above the least tilt of the in-bounds region, whose optimum
     // usually has a tension at a bound: when the lowest in-bounds sample is just over the
     // bound (or under it but not held), descend from it with the least-tilt solver.
-    let Some((t, r, tau)) = lowest_in.filter(|(t, _, _)| *t <= bound + POLISH_WINDOW) else {
+    let Some((t, r, tensions)) = out.least_balanced.filter(|(t, _, _)| *t <= bound + POLISH_WINDOW) else {
         return out;
     };
-    out.stable = polish(&site, p, &r, &tau, bound);
+    out.stable = polish(robot, p, &r, &tensions, bound);
     if out.stable.is_none() && t <= bound.min(SCAN_MAX_TILT) {
         // In bounds under the bound, but nothing found holds: stability may begin inside
         // the in-bounds region, away from every sample and from the least-tilt optimum,

@@ -43,17 +43,7 @@ pub struct EquilibriumPoint {
 /// family search generates every candidate, and the one that holds is then lowered by the
 /// least-tilt solver where it can be).
 pub fn equilibrium_point(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64) -> EquilibriumPoint {
-    point_of(robot, index, p, max_tilt, true)
-}
-
-/// Whether position `p` belongs to the equilibrium workspace: the verdict of
-/// [`equilibrium_point`], sooner (the first candidate that holds ends the search).
-pub fn feasible(robot: &Robot, p: &Vector3, max_tilt: f64) -> bool {
-    search_family(robot, p, max_tilt, false).stable.is_some()
-}
-
-fn point_of(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64, least: bool) -> EquilibriumPoint {
-    let f = search_family(robot, p, max_tilt, least);
+    let f = search_family(robot, p, max_tilt, true);
     let mut out = EquilibriumPoint {
         index,
         position: *p,
@@ -85,6 +75,12 @@ fn point_of(robot: &Robot, index: usize, p: &Vector3, max_tilt: f64, least: bool
     out
 }
 
+/// Whether position `p` belongs to the equilibrium workspace: the verdict of
+/// [`equilibrium_point`], sooner (the first candidate that holds ends the search).
+pub fn feasible(robot: &Robot, p: &Vector3, max_tilt: f64) -> bool {
+    search_family(robot, p, max_tilt, false).stable.is_some()
+}
+
 /// Evaluates the grid in order, handing each point to `each`; returns `N_S`.
 pub fn evaluate(robot: &Robot, grid: &Grid, max_tilt: f64, mut each: impl FnMut(&EquilibriumPoint)) -> usize {
     let mut n = 0;
@@ -104,7 +100,24 @@ mod brute;
 mod tests {
     use super::*;
     use crate::kinematics::Pose;
-    use crate::kinetostatics::{forward, inverse, ForwardOptions, Guess, InverseOptions};
+    use crate::kinetostatics::{
+        forward, inverse, ForwardOptions, ForwardSolution, Guess, InverseOptions, InverseSolution,
+    };
+
+    /// Cold least-tilt inverse kinetostatics at `p`, sphere free, wheels at zero.
+    fn least_tilt(robot: &Robot, p: &Vector3, opts: InverseOptions) -> InverseSolution {
+        let z = Vector3::zeros();
+        inverse(robot, p, &z, &z, None, &opts)
+    }
+
+    /// Where the plate settles under the motor coordinates of pose `(p, r)`.
+    fn settle(robot: &Robot, p: &Vector3, r: &Matrix3) -> ForwardSolution {
+        let z = Vector3::zeros();
+        let pose = Pose { p: *p, r: *r };
+        let q = robot.motor_coordinates(&pose, &z).unwrap();
+        let guess = Guess::from_pose(robot, &pose, &z, &z);
+        forward(robot, &q, &z, &guess, &ForwardOptions::default())
+    }
 
     fn lifting() -> Robot {
         Robot::from_toml_str(
@@ -149,13 +162,10 @@ mod tests {
         let mut rescued = 0;
         for i in 0..grid.len() {
             let p = grid.point(i);
-            let inv = inverse(
+            let inv = least_tilt(
                 &robot,
                 &p,
-                &Vector3::zeros(),
-                &Vector3::zeros(),
-                None,
-                &InverseOptions {
+                InverseOptions {
                     stop_stalled: true,
                     ..InverseOptions::default()
                 },
@@ -169,10 +179,7 @@ mod tests {
             }
             rescued += 1;
             assert!(e.tilt <= bound && e.tilt >= inv.theta_e - 1e-9, "point {i}");
-            let pose = Pose { p, r: e.orientation };
-            let q = robot.motor_coordinates(&pose, &Vector3::zeros()).unwrap();
-            let guess = Guess::from_pose(&robot, &pose, &Vector3::zeros(), &Vector3::zeros());
-            let f = forward(&robot, &q, &Vector3::zeros(), &guess, &ForwardOptions::default());
+            let f = settle(&robot, &p, &e.orientation);
             assert!(f.converged && f.stability.stable && f.n_slack() == 0, "point {i}");
             assert!((f.pose.r - e.orientation).norm() < 1e-6, "point {i}");
         }
@@ -193,22 +200,12 @@ mod tests {
             let p = grid.point(i);
             let e = equilibrium_point(&robot, i, &p, free);
             assert_eq!(e.feasible, feasible(&robot, &p, free), "point {i}");
-            let inv = inverse(
-                &robot,
-                &p,
-                &Vector3::zeros(),
-                &Vector3::zeros(),
-                None,
-                &InverseOptions::default(),
-            );
+            let inv = least_tilt(&robot, &p, InverseOptions::default());
             if !e.feasible || inv.feasible {
                 continue;
             }
             beyond += 1;
-            let pose = Pose { p, r: e.orientation };
-            let q = robot.motor_coordinates(&pose, &Vector3::zeros()).unwrap();
-            let guess = Guess::from_pose(&robot, &pose, &Vector3::zeros(), &Vector3::zeros());
-            let f = forward(&robot, &q, &Vector3::zeros(), &guess, &ForwardOptions::default());
+            let f = settle(&robot, &p, &e.orientation);
             assert!(f.converged && f.stability.stable && f.n_slack() == 0, "point {i}");
             assert!((f.pose.r - e.orientation).norm() < 1e-6, "point {i}");
             assert!(e.margin >= -1e-9, "point {i}: tensions in bounds");

@@ -327,11 +327,6 @@ impl<'a> Site<'a> {
         t
     }
 
-    /// The five independent tensions of eight (each loop's first strand).
-    pub(super) fn gather(&self, t: &Vector8) -> Vector5 {
-        Vector5::from_fn(|g, _| self.cables(g).next().map_or(0.0, |i| t[i]))
-    }
-
     /// How far (N) the tensions are outside their bounds (0 inside).
     pub(super) fn violation(&self, tau: &Vector5) -> f64 {
         tau.iter()

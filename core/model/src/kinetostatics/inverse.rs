@@ -125,6 +125,32 @@ struct Start {
     newton_ok: bool,
 }
 
+/// Where a warm solve starts: the previous tick's solution, or an equilibrium found by other
+/// means (the equilibrium workspace's family search hands its points to the least-tilt
+/// solver this way).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WarmStart {
+    /// Rotation vector of the plate (F0, rad).
+    pub rotation: Vector3,
+    /// Cable tensions (N).
+    pub tensions: Vector8,
+    /// Multipliers of the equilibrium rows (zero when unknown).
+    pub multipliers: Vector9,
+    /// The start is a converged optimum (its multipliers are meaningful).
+    pub optimal: bool,
+}
+
+impl From<&InverseSolution> for WarmStart {
+    fn from(g: &InverseSolution) -> Self {
+        Self {
+            rotation: g.rotation,
+            tensions: g.tensions,
+            multipliers: g.multipliers,
+            optimal: g.status == InverseStatus::Optimal,
+        }
+    }
+}
+
 /// Inverse kinetostatics at plate position `p_d` with sphere moment `m_ext` (F0) and wheel
 /// angles `phi` (they enter only `q`). `guess`: the previous tick's solution, if any.
 pub fn inverse(
@@ -135,7 +161,19 @@ pub fn inverse(
     guess: Option<&InverseSolution>,
     opts: &InverseOptions,
 ) -> InverseSolution {
-    solve(robot, p_d, None, m_ext, phi, guess, opts)
+    solve(robot, p_d, None, m_ext, phi, guess.map(WarmStart::from), opts)
+}
+
+/// Inverse kinetostatics at `p_d` warm-started from `start` (see [`inverse`]).
+pub fn inverse_from(
+    robot: &Robot,
+    p_d: &Vector3,
+    m_ext: &Vector3,
+    phi: &Vector3,
+    start: WarmStart,
+    opts: &InverseOptions,
+) -> InverseSolution {
+    solve(robot, p_d, None, m_ext, phi, Some(start), opts)
 }
 
 /// Inverse kinetostatics for the end-effector: the least-tilt equilibrium that puts the
@@ -152,7 +190,15 @@ pub fn inverse_sphere_center(
     opts: &InverseOptions,
 ) -> InverseSolution {
     let c_s = robot.wrist.params.center;
-    solve(robot, x_d, Some(c_s), m_ext, phi, guess, opts)
+    solve(
+        robot,
+        x_d,
+        Some(c_s),
+        m_ext,
+        phi,
+        guess.map(WarmStart::from),
+        opts,
+    )
 }
 
 /// The shared solve: `point = None` holds the plate origin at `target`, `Some(c)` the plate
@@ -163,7 +209,7 @@ fn solve(
     point: Option<Vector3>,
     m_ext: &Vector3,
     phi: &Vector3,
-    guess: Option<&InverseSolution>,
+    guess: Option<WarmStart>,
     opts: &InverseOptions,
 ) -> InverseSolution {
     let p_d = target;
@@ -209,7 +255,7 @@ fn solve(
             th: g.rotation,
             s: g.tensions / sc.force,
             lam: g.multipliers,
-            newton_ok: g.status == InverseStatus::Optimal,
+            newton_ok: g.optimal,
         },
         _ => cold(Vector3::zeros()),
     };

@@ -49,8 +49,8 @@ mod tests_task;
 
 pub use forward::{forward, forward_cold, ForwardOptions, ForwardSolution, ForwardStatus, Guess};
 pub use inverse::{
-    equilibrium_report, inverse, inverse_sphere_center, EquilibriumReport, InverseOptions, InverseSolution,
-    InverseStatus,
+    equilibrium_report, inverse, inverse_from, inverse_sphere_center, EquilibriumReport, InverseOptions,
+    InverseSolution, InverseStatus, WarmStart,
 };
 pub use stability::Stability;
 pub use system::{forward_jacobian, forward_residual, Matrix17, Vector17};
