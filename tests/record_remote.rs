@@ -129,7 +129,10 @@ fn a_remote_recording_has_what_the_bridge_publishes_without_sequence_drops() {
         assert_eq!(channel(&info, ROBOT, s)["count"], 0);
     }
     let remote = &info["metadata"]["cdpr-remote"];
-    assert_eq!(remote["streams_unavailable"], "setpoint,feedback", "{remote}");
+    assert_eq!(
+        remote["streams_unavailable"], "setpoint,feedback,truth",
+        "{remote}"
+    );
     assert_eq!(remote["streams_recorded"], "command,telemetry,event");
     assert!(remote["source"].as_str().unwrap().contains(ep));
     let text = ok(&["info", file.to_str().unwrap()]);

@@ -36,11 +36,12 @@ pub struct RecordArgs {
     /// Stop after this many seconds (default: until SIGINT/SIGTERM).
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
-    /// Streams to record, comma-separated: command,setpoint,feedback,telemetry,event.
+    /// Streams to record, comma-separated: command,setpoint,feedback,telemetry,event,truth
+    /// (`truth`: a simulated drive's ground truth; a real drive publishes none).
     #[arg(
         long,
         value_name = "LIST",
-        default_value = "command,setpoint,feedback,telemetry,event"
+        default_value = "command,setpoint,feedback,telemetry,event,truth"
     )]
     pub topics: String,
     /// Rate of the Foxglove frames and cable scene (Hz; 0: none).
@@ -72,7 +73,7 @@ pub fn parse_topics(list: &str) -> Result<Vec<Stream>> {
     let mut out = Vec::new();
     for t in list.split(',').filter(|t| !t.trim().is_empty()) {
         let s = cdpr_record::topics::parse_stream(t).with_context(|| {
-            format!("--topics: unknown stream `{t}` (command, setpoint, feedback, telemetry, event)")
+            format!("--topics: unknown stream `{t}` (command, setpoint, feedback, telemetry, event, truth)")
         })?;
         if !out.contains(&s) {
             out.push(s);
@@ -167,7 +168,7 @@ pub fn run(a: RecordArgs) -> Result<()> {
         record_remote(&opts, |streams| {
             let names: Vec<&str> = streams.iter().map(|s| s.suffix()).collect();
             eprintln!(
-                "cdpr record: recording {name} from {endpoint} (zenoh: {}; setpoint and feedback are not available remotely) into {}",
+                "cdpr record: recording {name} from {endpoint} (zenoh: {}; setpoint, feedback and truth are not available remotely) into {}",
                 names.join(","),
                 out.display()
             );

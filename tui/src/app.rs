@@ -54,6 +54,7 @@ pub fn apply(state: &mut AppState, u: Update, now: f64) {
     match u {
         Update::Telemetry(t) => state.on_telemetry(&t, now),
         Update::Event(e) => state.on_event(&e),
+        Update::Truth(t) => state.on_truth(&t, now),
         Update::Control(c) => state.on_control(c),
         Update::Connection(up) => state.on_link(up, now),
     }

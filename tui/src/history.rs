@@ -1,4 +1,5 @@
-//! [`RateHistory`]: the last ~10 s of sphere rates, desired and measured, for the charts.
+//! [`RateHistory`]: the last ~10 s of sphere rates, desired, measured and (simulated) true,
+//! for the charts.
 //!
 //! A fixed-capacity ring, allocated once: telemetry arrives for as long as the UI runs, and
 //! a display that grows without bound (or allocates per sample) would be the first thing to
@@ -19,6 +20,9 @@ pub struct RateSample {
     pub desired: [f64; 3],
     /// `None` when the sample's measured rate was not valid.
     pub measured: Option<[f64; 3]>,
+    /// The simulated drive's true sphere rate at the time (`None` without a truth stream:
+    /// a real robot, a remote link, a recording without it).
+    pub truth: Option<[f64; 3]>,
 }
 
 /// The ring (see the module docs).

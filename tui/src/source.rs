@@ -6,7 +6,7 @@
 //! operator commands go through the Zenoh bridge, whose arbitration decides who is in
 //! control; publishing straight onto the core's command service would bypass it.
 
-use cdpr_msgs::{Event, ServiceNames, Telemetry};
+use cdpr_msgs::{Event, ServiceNames, Telemetry, Truth};
 
 use crate::action::Outgoing;
 use crate::state::ControlInfo;
@@ -20,6 +20,8 @@ use crate::state::ControlInfo;
 pub enum Update {
     Telemetry(Telemetry),
     Event(Event),
+    /// The simulated drive's ground truth (local iceoryx2 source, simulated robot only).
+    Truth(Truth),
     Control(ControlInfo),
     /// The source's link went up (`true`) or down.
     Connection(bool),
@@ -100,12 +102,22 @@ impl IceoryxSource {
     ) -> Result<Self, SourceError> {
         let node = cdpr_rt::ipc::node("cdpr-tui", config)?;
         let ports = cdpr_rt::ipc::ClientPorts::open(&node, names)?;
+        let truth = cdpr_rt::ipc::TruthPort::open(&node, names)?;
         let mut slot: Option<Telemetry> = None;
         let poll = move |out: &mut Vec<Update>| -> Result<(), SourceError> {
             let _keep_alive = &node;
             // Events first: an e-stop event then the telemetry that shows its effect.
             while let Some(e) = ports.receive_event()? {
                 out.push(Update::Event(e));
+            }
+            // Only the newest truth matters to a display; it goes before the telemetry so
+            // that the history pairs each sample with the truth of its time.
+            let mut newest = None;
+            while let Some(t) = truth.receive()? {
+                newest = Some(t);
+            }
+            if let Some(t) = newest {
+                out.push(Update::Truth(t));
             }
             if ports.receive_telemetry(&mut slot)? {
                 if let Some(t) = slot {

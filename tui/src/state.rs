@@ -8,7 +8,10 @@
 use std::collections::VecDeque;
 
 use cdpr_model::Robot;
-use cdpr_msgs::{Event, EventKind, Telemetry};
+use cdpr_msgs::{Event, EventKind, Telemetry, Truth};
+
+/// How old (s) a truth sample may be and still be shown beside live telemetry.
+pub const TRUTH_FRESH_S: f64 = 0.5;
 
 use crate::history::{RateHistory, RateSample};
 use crate::robot_view::{RobotView, WorkspaceSlice};
@@ -252,6 +255,8 @@ pub struct AppState {
     /// When (`now`) the latest telemetry arrived.
     pub telemetry_at: Option<f64>,
     pub telemetry_count: u64,
+    /// The simulated drive's newest ground truth and when (`now`) it arrived.
+    pub truth: Option<(Truth, f64)>,
     pub history: RateHistory,
     /// Newest last.
     pub events: VecDeque<EventLine>,
@@ -285,6 +290,7 @@ impl AppState {
             telemetry: None,
             telemetry_at: None,
             telemetry_count: 0,
+            truth: None,
             history: RateHistory::default(),
             events: VecDeque::with_capacity(MAX_EVENTS),
             robot: RobotView::new(robot),
@@ -320,6 +326,21 @@ impl AppState {
         })
     }
 
+    /// A ground-truth sample of the simulated drive.
+    pub fn on_truth(&mut self, t: &Truth, now: f64) {
+        self.truth = Some((*t, now));
+        self.dirty = true;
+    }
+
+    /// The truth, if one arrived within [`TRUTH_FRESH_S`] of `now` (a stale one belongs to
+    /// a drive that stopped, and must not be shown as today's truth).
+    pub fn fresh_truth(&self, now: f64) -> Option<&Truth> {
+        self.truth
+            .as_ref()
+            .filter(|(_, at)| now - at <= TRUTH_FRESH_S)
+            .map(|(t, _)| t)
+    }
+
     /// A new telemetry sample: stored, added to the history, the connection is live, and
     /// the workspace slice follows the plate's height.
     pub fn on_telemetry(&mut self, t: &Telemetry, now: f64) {
@@ -330,6 +351,7 @@ impl AppState {
             t: t.timestamp_ns as f64 * 1e-9,
             desired: t.sphere_rate_desired,
             measured: t.sphere_rate_measured().copied(),
+            truth: self.fresh_truth(now).map(|x| x.sphere_angular_velocity),
         });
         if !self.control_reported {
             let holder = t.source().map(str::to_owned);

@@ -228,3 +228,26 @@ fn render_cost_is_printed() {
         assert!(per < 0.2, "{per} s per frame");
     }
 }
+
+#[test]
+fn the_sphere_panel_shows_the_true_rate_beside_the_measured_one_when_there_is_truth() {
+    let mut s = live_state(Mode::Monitor);
+    let before = text(&render_to_buffer(&s, 160, 48));
+    assert!(!before.contains("true"), "no truth, no true column:\n{before}");
+    let truth = cdpr_msgs::Truth {
+        sphere_angular_velocity: [0.25, -0.5, 0.125],
+        ..cdpr_msgs::Truth::default()
+    };
+    s.on_truth(&truth, s.now);
+    let t = common::telemetry(s.model(), 20.0);
+    s.on_telemetry(&t, s.now);
+    for (w, h) in [(160, 48), (100, 30)] {
+        let screen = text(&render_to_buffer(&s, w, h));
+        assert!(screen.contains("true"), "{w}x{h}:\n{screen}");
+    }
+    let wide = text(&render_to_buffer(&s, 160, 48));
+    assert!(wide.contains("true -0.500"), "{wide}");
+    // A truth that stopped arriving is not shown as the present.
+    s.on_telemetry(&t, s.now + 10.0);
+    assert!(s.fresh_truth(s.now).is_none());
+}

@@ -46,6 +46,7 @@ fn history_ring_wraps_and_keeps_the_newest() {
             t,
             desired: [t, 0.0, 0.0],
             measured: None,
+            truth: None,
         }));
     }
     assert_eq!(h.len(), 10);
@@ -58,13 +59,15 @@ fn history_ring_wraps_and_keeps_the_newest() {
     assert!(!h.push(RateSample {
         t: 2.45,
         desired: [0.0; 3],
-        measured: None
+        measured: None,
+        truth: None,
     }));
     // Time going back clears.
     assert!(h.push(RateSample {
         t: 0.0,
         desired: [0.0; 3],
-        measured: None
+        measured: None,
+        truth: None,
     }));
     assert_eq!(h.len(), 1);
 }

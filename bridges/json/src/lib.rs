@@ -45,4 +45,5 @@ pub use request::{
 pub use schema::{schemas, SchemaFile};
 pub use wire::{
     DriveFeedbackJson, DriveSetpointJson, EventJson, OperatorCommandJson, TelemetryJson, TensionsJson,
+    TruthJson,
 };

@@ -40,6 +40,7 @@ pub fn schemas() -> Vec<SchemaFile> {
         file::<OperatorCommandJson>("OperatorCommand"),
         file::<DriveSetpointJson>("DriveSetpoint"),
         file::<DriveFeedbackJson>("DriveFeedback"),
+        file::<TruthJson>("Truth"),
         file::<VelocityCommand>("VelocityCommand"),
         file::<PoseCommand>("PoseCommand"),
         file::<TrajectoryCommand>("TrajectoryCommand"),

@@ -90,7 +90,7 @@ fn names_and_files_are_unique_and_consistent() {
             s.name
         );
     }
-    assert_eq!(all.len(), 21);
+    assert_eq!(all.len(), 22);
 }
 
 /// The example of every schema is valid against it, and the decoder agrees with the

@@ -6,7 +6,9 @@
 //! with: 128 samples on the high-rate streams, so a recorder may stall 128 ms at 1 kHz
 //! without a loss.
 
-use cdpr_msgs::{DriveFeedback, DriveSetpoint, Event, OperatorCommand, ServiceNames, Stream, Telemetry};
+use cdpr_msgs::{
+    DriveFeedback, DriveSetpoint, Event, OperatorCommand, ServiceNames, Stream, Telemetry, Truth,
+};
 use cdpr_rt::ipc::IpcNode;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -77,6 +79,7 @@ pub enum Sample {
     Feedback(DriveFeedback),
     Telemetry(Telemetry),
     Event(Event),
+    Truth(Truth),
 }
 
 impl Sample {
@@ -87,6 +90,7 @@ impl Sample {
             Sample::Feedback(_) => Stream::Feedback,
             Sample::Telemetry(_) => Stream::Telemetry,
             Sample::Event(_) => Stream::Event,
+            Sample::Truth(_) => Stream::Truth,
         }
     }
 
@@ -98,6 +102,7 @@ impl Sample {
             Sample::Feedback(m) => m.timestamp_ns,
             Sample::Telemetry(m) => m.timestamp_ns,
             Sample::Event(m) => m.timestamp_ns,
+            Sample::Truth(m) => m.timestamp_ns,
         }
     }
 
@@ -109,6 +114,8 @@ impl Sample {
             Sample::Feedback(m) => m.sequence,
             Sample::Telemetry(m) => m.sequence,
             Sample::Event(m) => m.sequence,
+            // The truth is numbered by the feedback it was published with.
+            Sample::Truth(m) => m.feedback_sequence,
         }
     }
 }
@@ -121,6 +128,7 @@ pub struct RecorderPorts {
     feedback: Option<Sub<DriveFeedback>>,
     telemetry: Option<Sub<Telemetry>>,
     event: Option<Sub<Event>>,
+    truth: Option<Sub<Truth>>,
 }
 
 impl RecorderPorts {
@@ -143,12 +151,15 @@ impl RecorderPorts {
             event: has(Stream::Event)
                 .then(|| subscriber(node, names, Stream::Event))
                 .transpose()?,
+            truth: has(Stream::Truth)
+                .then(|| subscriber(node, names, Stream::Truth))
+                .transpose()?,
         })
     }
 
     /// Drains every subscriber fully, calling `f` with each sample, oldest first per stream
-    /// (streams in the order command, feedback, setpoint, telemetry, event: a tick's inputs
-    /// before its outputs). Returns how many samples were received.
+    /// (streams in the order command, feedback, truth, setpoint, telemetry, event: a tick's
+    /// inputs before its outputs). Returns how many samples were received.
     pub fn drain(&self, mut f: impl FnMut(Sample)) -> Result<usize, PortError> {
         fn each<T: core::fmt::Debug + ZeroCopySend + Copy>(
             sub: &Option<Sub<T>>,
@@ -165,6 +176,7 @@ impl RecorderPorts {
         }
         Ok(each(&self.command, Sample::Command, &mut f)?
             + each(&self.feedback, Sample::Feedback, &mut f)?
+            + each(&self.truth, Sample::Truth, &mut f)?
             + each(&self.setpoint, Sample::Setpoint, &mut f)?
             + each(&self.telemetry, Sample::Telemetry, &mut f)?
             + each(&self.event, Sample::Event, &mut f)?)

@@ -280,7 +280,7 @@ mod tests {
     fn the_metadata_names_what_is_not_there() {
         let m = remote_metadata("tcp/127.0.0.1:7447", &Stream::ALL);
         assert_eq!(m["streams_recorded"], "command,telemetry,event");
-        assert_eq!(m["streams_unavailable"], "setpoint,feedback");
+        assert_eq!(m["streams_unavailable"], "setpoint,feedback,truth");
         assert!(m["source"].contains("127.0.0.1:7447"));
     }
 }

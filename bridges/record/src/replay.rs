@@ -52,7 +52,12 @@ pub struct Recorded {
 /// them), not the file's bytes.
 pub fn load(rec: &Recording) -> Result<Recorded, RecordError> {
     let mut r = Recorded::default();
-    let topics = rec.topics_of(&cdpr_msgs::Stream::ALL);
+    // Everything but the truth: the core never reads it, so a replay of the core has no use
+    // for it.
+    let streams = cdpr_msgs::Stream::ALL
+        .into_iter()
+        .filter(|s| *s != cdpr_msgs::Stream::Truth);
+    let topics = rec.topics_of(&streams.collect::<Vec<_>>());
     for m in rec.messages(None, &topics)? {
         let m = m?;
         let Some(s) = m.stream else { continue };
@@ -62,6 +67,7 @@ pub fn load(rec: &Recording) -> Result<Recorded, RecordError> {
             Ok(Sample::Feedback(c)) => r.feedback.push((m.log_time, c)),
             Ok(Sample::Telemetry(c)) => r.telemetry.push((m.log_time, c)),
             Ok(Sample::Event(c)) => r.events.push((m.log_time, c)),
+            Ok(Sample::Truth(_)) => {}
             Err(_) => r.undecodable += 1,
         }
     }

@@ -1,6 +1,8 @@
 //! Channel names, schemas and JSON encoding of the recorded streams.
 
-use cdpr_json::{DriveFeedbackJson, DriveSetpointJson, EventJson, OperatorCommandJson, TelemetryJson};
+use cdpr_json::{
+    DriveFeedbackJson, DriveSetpointJson, EventJson, OperatorCommandJson, TelemetryJson, TruthJson,
+};
 use cdpr_msgs::Stream;
 
 use crate::ports::Sample;
@@ -23,6 +25,7 @@ pub fn schema_name(stream: Stream) -> &'static str {
         Stream::Feedback => "DriveFeedback",
         Stream::Telemetry => "Telemetry",
         Stream::Event => "Event",
+        Stream::Truth => "Truth",
     }
 }
 
@@ -42,8 +45,8 @@ pub fn stream_of_topic(topic: &str) -> Option<Stream> {
     Stream::ALL.into_iter().find(|s| s.suffix() == last)
 }
 
-/// Parses a stream name (`command`, `setpoint`, `feedback`, `telemetry`, `event`; `events`
-/// and `commands` are accepted too).
+/// Parses a stream name (`command`, `setpoint`, `feedback`, `telemetry`, `event`, `truth`;
+/// `events` and `commands` are accepted too).
 pub fn parse_stream(s: &str) -> Option<Stream> {
     match s.trim() {
         "command" | "commands" => Some(Stream::Command),
@@ -51,6 +54,7 @@ pub fn parse_stream(s: &str) -> Option<Stream> {
         "feedback" => Some(Stream::Feedback),
         "telemetry" => Some(Stream::Telemetry),
         "event" | "events" => Some(Stream::Event),
+        "truth" => Some(Stream::Truth),
         _ => None,
     }
 }
@@ -63,6 +67,7 @@ pub fn encode(sample: &Sample) -> Vec<u8> {
         Sample::Feedback(m) => cdpr_json::encode(&DriveFeedbackJson::from(m)),
         Sample::Telemetry(m) => cdpr_json::encode(&TelemetryJson::from(m)),
         Sample::Event(m) => cdpr_json::encode(&EventJson::from(m)),
+        Sample::Truth(m) => cdpr_json::encode(&TruthJson::from(m)),
     }
 }
 
@@ -74,5 +79,6 @@ pub fn decode(stream: Stream, data: &[u8]) -> Result<Sample, cdpr_json::DecodeEr
         Stream::Feedback => Sample::Feedback((&cdpr_json::decode::<DriveFeedbackJson>(data)?).try_into()?),
         Stream::Telemetry => Sample::Telemetry((&cdpr_json::decode::<TelemetryJson>(data)?).try_into()?),
         Stream::Event => Sample::Event((&cdpr_json::decode::<EventJson>(data)?).try_into()?),
+        Stream::Truth => Sample::Truth((&cdpr_json::decode::<TruthJson>(data)?).try_into()?),
     })
 }

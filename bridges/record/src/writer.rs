@@ -13,6 +13,9 @@ use crate::foxglove;
 use crate::ports::Sample;
 use crate::topics::{self, MESSAGE_ENCODING, SCHEMA_ENCODING};
 
+/// One channel (and one sequence tracker) per stream.
+const N_STREAMS: usize = Stream::ALL.len();
+
 /// Name of the metadata record written at start.
 pub const METADATA_SESSION: &str = "cdpr";
 /// Name of the metadata record written at a clean stop (its key `stats` holds
@@ -141,12 +144,12 @@ impl RecorderStats {
 /// An MCAP writer for one session.
 pub struct SessionWriter<W: Write + Seek> {
     mcap: Writer<W>,
-    channels: [u16; 5],
+    channels: [u16; N_STREAMS],
     tf_channel: u16,
     scene_channel: u16,
     robot: Robot,
     options: WriterOptions,
-    trackers: [SequenceTracker; 5],
+    trackers: [SequenceTracker; N_STREAMS],
     stats: RecorderStats,
     last_foxglove_ns: Option<u64>,
     last_feedback: Option<DriveFeedback>,
@@ -170,7 +173,7 @@ impl<W: Write + Seek> SessionWriter<W> {
             .profile("")
             .library(format!("cdpr-record {}", env!("CARGO_PKG_VERSION")))
             .create(w)?;
-        let mut channels = [0u16; 5];
+        let mut channels = [0u16; N_STREAMS];
         let mut meta = BTreeMap::new();
         meta.insert("robot".to_string(), session.robot.clone());
         for s in Stream::ALL {

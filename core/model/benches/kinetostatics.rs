@@ -141,6 +141,7 @@ fn bench(c: &mut Criterion) {
         q_measured: Vector8::zeros(),
         sphere_orientation: None,
         sphere_gyro: None,
+        plate_measured: None,
     };
     for p in &ps {
         input.setpoint.plate_position = *p;

@@ -101,7 +101,21 @@ fn default_gravity() -> f64 {
 pub struct TensionSection {
     pub min: f64,
     pub max: f64,
+    /// How far inside both bounds (N) the controllers keep commanded tensions, so that the
+    /// servo lag of a moving robot (a fraction of a millimetre on stiff cables, tens of
+    /// newtons) does not push a tension across a bound. Relaxed to 0 only where no
+    /// equilibrium has it (and then said). Default 10 N.
+    #[serde(default = "default_tension_margin")]
+    pub margin: f64,
 }
+
+fn default_tension_margin() -> f64 {
+    DEFAULT_TENSION_MARGIN
+}
+
+/// Default of `[tension] margin`, N. ASSUMPTION: twice the largest overshoot measured on the
+/// simulated robot with the margin off (5.4 N on Trajectory 2), rounded up.
+pub const DEFAULT_TENSION_MARGIN: f64 = 10.0;
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]

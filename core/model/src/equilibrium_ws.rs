@@ -156,7 +156,7 @@ mod tests {
     /// returns them.
     #[test]
     fn stable_equilibria_are_found_beyond_an_unstable_least_tilt() {
-        let robot = Robot::default_robot();
+        let robot = Robot::paper_criterion();
         let grid = Grid::of(&robot, [3, 3, 2]);
         let bound = 20f64.to_radians();
         let mut rescued = 0;
@@ -192,7 +192,7 @@ mod tests {
     /// [`feasible`] is the reported one.
     #[test]
     fn the_family_reaches_equilibria_the_restarts_miss_and_the_fast_verdict_agrees() {
-        let robot = Robot::default_robot();
+        let robot = Robot::paper_criterion();
         let grid = Grid::of(&robot, [3, 3, 3]);
         let free = std::f64::consts::PI;
         let mut beyond = 0;

@@ -43,6 +43,9 @@ pub struct Robot {
     pub gravity: f64,
     pub t_min: f64,
     pub t_max: f64,
+    /// `[tension] margin`: commanded equilibria keep every tension this far (N) inside both
+    /// bounds where one exists (`0 <= margin < (t_max - t_min) / 2`).
+    pub t_margin: f64,
     pub winch_drum_radius: f64,
     pub workspace_min: Vector3,
     pub workspace_max: Vector3,
@@ -107,6 +110,15 @@ impl Robot {
             reason: e.to_string(),
         })?;
         Self::from_toml_str(&text, &origin)
+    }
+
+    /// The arrangement the paper's criterion picks (`configs/paper-criterion.toml`, the
+    /// default robot until its unstable equilibria disqualified it): the robot the tests of
+    /// falls, slack cables and unstable equilibria need.
+    #[cfg(test)]
+    pub(crate) fn paper_criterion() -> Self {
+        let text = include_str!("../../../configs/paper-criterion.toml");
+        Self::from_toml_str(text, "configs/paper-criterion.toml").expect("paper-criterion.toml is valid")
     }
 
     /// The embedded default robot (`configs/creator.toml`).
@@ -193,6 +205,16 @@ impl Robot {
                 format!("min ({t_min}) must be less than max ({t_max})"),
             ));
         }
+        let t_margin = cfg.tension.margin;
+        if !(t_margin.is_finite() && t_margin >= 0.0 && 2.0 * t_margin < t_max - t_min) {
+            return Err(cx.err(
+                "tension.margin",
+                format!(
+                    "must be at least 0 and less than half of max - min ({}), got {t_margin}",
+                    (t_max - t_min) / 2.0
+                ),
+            ));
+        }
         let winch_drum_radius = cx.positive("winch.drum_radius", cfg.winch.drum_radius)?;
         let workspace_min = cx.finite3("workspace.min", cfg.workspace.min)?;
         let workspace_max = cx.finite3("workspace.max", cfg.workspace.max)?;
@@ -228,6 +250,7 @@ impl Robot {
             gravity,
             t_min,
             t_max,
+            t_margin,
             winch_drum_radius,
             workspace_min,
             workspace_max,

@@ -18,10 +18,11 @@ static GLOBAL: common::Counting = common::Counting;
 fn simulation_steps_allocate_nothing() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let lifting = Robot::load(&root.join("configs/lifting-loops.toml")).unwrap();
-    let shipped = Robot::default_robot();
+    // The arrangement the paper's criterion picks: its unstable equilibria make the plate fall.
+    let shipped = Robot::load(&root.join("configs/paper-criterion.toml")).unwrap();
     let tr =
         |n: u32| Trajectory::load(&root.join(format!("configs/trajectories/trajectory{n}.toml"))).unwrap();
-    // The shipped robot on Trajectory 2 exercises the falls, slack cables and failed solves.
+    // That robot on Trajectory 2 exercises the falls, slack cables and failed solves.
     let cases = [(&shipped, tr(1)), (&shipped, tr(2)), (&lifting, tr(3))];
     let mut fell_or_failed = 0;
     for (robot, traj) in &cases {

@@ -37,6 +37,7 @@ mod layout;
 mod names;
 mod telemetry;
 mod text;
+mod truth;
 mod validate;
 
 pub use codes::{CommandMode, EventKind, Reason, SafetyState, UnknownCode};
@@ -46,6 +47,7 @@ pub use event::Event;
 pub use names::{isolated_config, IsolatedConfig, NameError, ServiceNames, Stream, MAX_ROBOT_NAME_LEN};
 pub use telemetry::Telemetry;
 pub use text::{FIELD_NAME_LEN, SOURCE_ID_LEN, TRAJECTORY_NAME_LEN};
+pub use truth::Truth;
 pub use validate::Rejection;
 
 /// Number of winches (motors) and cables. Duplicated from `cdpr-model` on purpose (this
@@ -59,12 +61,13 @@ pub const IDENTITY_QUATERNION: [f64; 4] = [1.0, 0.0, 0.0, 0.0];
 
 /// Every message type's versioned iceoryx2 type name, size and alignment, in one table so
 /// that tests and tools (a recorder writing schemas, a bridge) can iterate over them.
-pub const MESSAGE_LAYOUTS: [MessageLayout; 5] = [
+pub const MESSAGE_LAYOUTS: [MessageLayout; 6] = [
     MessageLayout::of::<OperatorCommand>("OperatorCommand", OperatorCommand::TYPE_NAME),
     MessageLayout::of::<DriveSetpoint>("DriveSetpoint", DriveSetpoint::TYPE_NAME),
     MessageLayout::of::<DriveFeedback>("DriveFeedback", DriveFeedback::TYPE_NAME),
     MessageLayout::of::<Telemetry>("Telemetry", Telemetry::TYPE_NAME),
     MessageLayout::of::<Event>("Event", Event::TYPE_NAME),
+    MessageLayout::of::<Truth>("Truth", Truth::TYPE_NAME),
 ];
 
 /// Name, type name, size and alignment of one message type.

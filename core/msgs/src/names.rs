@@ -10,7 +10,7 @@ use iceoryx2::config::Config;
 use iceoryx2::prelude::{ipc, FileName, SemanticString, ServiceName};
 
 use crate::text::check_id;
-use crate::{DriveFeedback, DriveSetpoint, Event, OperatorCommand, Telemetry};
+use crate::{DriveFeedback, DriveSetpoint, Event, OperatorCommand, Telemetry, Truth};
 
 /// Longest accepted robot name, in bytes. Keeps `cdpr/<robot>/<stream>` far below
 /// iceoryx2's 255-byte service-name limit.
@@ -51,7 +51,7 @@ pub enum NameError {
     },
 }
 
-/// The five streams of a robot. Discriminants index [`ServiceNames`]' table and follow
+/// The six streams of a robot. Discriminants index [`ServiceNames`]' table and follow
 /// [`Stream::ALL`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Stream {
@@ -65,16 +65,20 @@ pub enum Stream {
     Telemetry = 3,
     /// Discrete happenings, core → everyone ([`Event`]).
     Event = 4,
+    /// The simulated plant's true state, simulated drive → recorders, displays, tests
+    /// ([`Truth`]); never read by the core. A real drive has none.
+    Truth = 5,
 }
 
 impl Stream {
     /// All streams, in the order above.
-    pub const ALL: [Stream; 5] = [
+    pub const ALL: [Stream; 6] = [
         Stream::Command,
         Stream::Setpoint,
         Stream::Feedback,
         Stream::Telemetry,
         Stream::Event,
+        Stream::Truth,
     ];
 
     /// The last path element of the service name.
@@ -85,6 +89,7 @@ impl Stream {
             Stream::Feedback => "feedback",
             Stream::Telemetry => "telemetry",
             Stream::Event => "event",
+            Stream::Truth => "truth",
         }
     }
 
@@ -96,18 +101,19 @@ impl Stream {
             Stream::Feedback => DriveFeedback::TYPE_NAME,
             Stream::Telemetry => Telemetry::TYPE_NAME,
             Stream::Event => Event::TYPE_NAME,
+            Stream::Truth => Truth::TYPE_NAME,
         }
     }
 }
 
 /// The iceoryx2 service names of one robot: `cdpr/<robot>/command`, `/setpoint`,
-/// `/feedback`, `/telemetry`, `/event`. Each is a publish-subscribe service; a process
+/// `/feedback`, `/telemetry`, `/event`, `/truth`. Each is a publish-subscribe service; a process
 /// that wants to be woken may also open an event service of the *same* name (iceoryx2
 /// keys services by name and messaging pattern, so the two coexist).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ServiceNames {
     robot: String,
-    names: [ServiceName; 5],
+    names: [ServiceName; 6],
 }
 
 impl ServiceNames {
@@ -158,6 +164,11 @@ impl ServiceNames {
     /// `cdpr/<robot>/event`.
     pub fn event(&self) -> &ServiceName {
         self.get(Stream::Event)
+    }
+
+    /// `cdpr/<robot>/truth`.
+    pub fn truth(&self) -> &ServiceName {
+        self.get(Stream::Truth)
     }
 }
 

@@ -138,6 +138,10 @@ impl Telemetry {
     /// and the sphere's absolute orientation is held (with `COMPENSATION_ACTIVE`). Added
     /// within v1: the layout is unchanged, only a bit that was always 0 is now defined.
     pub const TASK_CONTROL: u32 = 1 << 7;
+    /// Flag: no equilibrium at the commanded position keeps the robot's tension margin
+    /// (`[tension] margin`), so the command's tensions may sit anywhere in the bounds.
+    /// Added within v1, like `TASK_CONTROL`.
+    pub const MARGIN_RELAXED: u32 = 1 << 8;
     /// Every flag v1 defines.
     pub const KNOWN_FLAGS: u32 = Self::FEASIBLE
         | Self::COMPENSATION_ACTIVE
@@ -146,7 +150,8 @@ impl Telemetry {
         | Self::TENSIONS_MEASURED_VALID
         | Self::SPHERE_RATE_MEASURED_VALID
         | Self::TILT_MEASURED_VALID
-        | Self::TASK_CONTROL;
+        | Self::TASK_CONTROL
+        | Self::MARGIN_RELAXED;
 
     /// Whether every bit of `flag` is set.
     pub fn has(&self, flag: u32) -> bool {

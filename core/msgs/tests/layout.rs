@@ -3,7 +3,9 @@
 
 use std::mem::{align_of, size_of};
 
-use cdpr_msgs::{DriveFeedback, DriveSetpoint, Event, OperatorCommand, Stream, Telemetry, MESSAGE_LAYOUTS};
+use cdpr_msgs::{
+    DriveFeedback, DriveSetpoint, Event, OperatorCommand, Stream, Telemetry, Truth, MESSAGE_LAYOUTS,
+};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// The iceoryx2 type name the derive produced (what services compare).
@@ -30,12 +32,14 @@ fn sizes_and_alignments_are_the_documented_ones() {
     );
     assert_eq!((size_of::<Telemetry>(), align_of::<Telemetry>()), (616, 8));
     assert_eq!((size_of::<Event>(), align_of::<Event>()), (88, 8));
+    assert_eq!((size_of::<Truth>(), align_of::<Truth>()), (384, 8));
 
     assert_eq!(OperatorCommand::SIZE, size_of::<OperatorCommand>());
     assert_eq!(DriveSetpoint::SIZE, size_of::<DriveSetpoint>());
     assert_eq!(DriveFeedback::SIZE, size_of::<DriveFeedback>());
     assert_eq!(Telemetry::SIZE, size_of::<Telemetry>());
     assert_eq!(Event::SIZE, size_of::<Event>());
+    assert_eq!(Truth::SIZE, size_of::<Truth>());
 }
 
 #[test]
@@ -46,6 +50,7 @@ fn type_names_match_the_derive_and_carry_a_version() {
         derived_name::<DriveFeedback>(),
         derived_name::<Telemetry>(),
         derived_name::<Event>(),
+        derived_name::<Truth>(),
     ];
     for (layout, derived) in MESSAGE_LAYOUTS.iter().zip(derived) {
         assert_eq!(layout.type_name, derived, "TYPE_NAME differs from #[type_name]");
@@ -84,7 +89,9 @@ fn streams_carry_the_expected_types() {
         DriveFeedback::TYPE_NAME,
         Telemetry::TYPE_NAME,
         Event::TYPE_NAME,
+        Truth::TYPE_NAME,
     ];
+    assert_eq!(expected.len(), Stream::ALL.len());
     for (stream, name) in Stream::ALL.iter().zip(expected) {
         assert_eq!(stream.type_name(), name);
     }

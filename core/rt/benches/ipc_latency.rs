@@ -153,7 +153,7 @@ fn ports(config: &Config, iters: usize) -> Vec<u64> {
     let cnode = node("bench-client", config).unwrap();
     let client = ClientPorts::open(&cnode, &names).unwrap();
     let dnode = node("bench-drive", config).unwrap();
-    let drive = DrivePorts::open(&dnode, &names).unwrap();
+    let drive = DrivePorts::open(&dnode, &names, false).unwrap();
     barrier.wait();
     barrier.wait();
     let mut cmd = OperatorCommand::new("bench", 0, 0).unwrap();
@@ -214,7 +214,7 @@ fn through_loop(config: &Config, secs: f64) -> (Vec<u64>, Vec<u64>, u64) {
     let cnode = node("bench-client", config).unwrap();
     let client = ClientPorts::open(&cnode, &names).unwrap();
     let dnode = node("bench-drive", config).unwrap();
-    let drive = DrivePorts::open(&dnode, &names).unwrap();
+    let drive = DrivePorts::open(&dnode, &names, false).unwrap();
     let mut fb = DriveFeedback {
         valid: DriveFeedback::IMU_GYRO | DriveFeedback::IMU_ORIENTATION,
         imu_orientation: IDENTITY_QUATERNION,

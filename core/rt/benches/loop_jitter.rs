@@ -62,7 +62,7 @@ fn run(config: &Config, secs: f64, spin: bool, rt: bool, robot_name: &str) -> Ru
                 println!("drive thread real-time request: {g:?}");
             }
             let node = node("bench-drive", &config).unwrap();
-            let ports = DrivePorts::open(&node, &names).unwrap();
+            let ports = DrivePorts::open(&node, &names, false).unwrap();
             let mut setpoint: Option<DriveSetpoint> = None;
             let mut fb = DriveFeedback::default();
             let period = Duration::from_millis(1);

@@ -12,7 +12,10 @@ use cdpr_model::kinetostatics::{ForwardOptions, Guess};
 use cdpr_model::sim::{check_start, KinetostaticPlate, Plant, PlateError};
 use cdpr_model::trajectory::Setpoint;
 use cdpr_model::{Matrix3, Robot, Vector3, Vector8};
-use cdpr_msgs::{DriveFeedback, DriveSetpoint};
+use cdpr_msgs::{DriveFeedback, DriveSetpoint, Truth};
+
+use cdpr_model::rotation::theta_e;
+use cdpr_model::sim::PlantOutput;
 
 use crate::tick::quaternion_of;
 
@@ -20,6 +23,12 @@ use crate::tick::quaternion_of;
 /// the feedback. Implementations must not allocate in `step`.
 pub trait Drive {
     fn step(&mut self, now_ns: u64, dt: f64, setpoint: Option<&DriveSetpoint>, feedback: &mut DriveFeedback);
+
+    /// The plant's true state after the last [`Drive::step`], for the `truth` stream, when
+    /// the drive knows it (a simulator). A real drive has none: the default.
+    fn truth(&self) -> Option<&Truth> {
+        None
+    }
 }
 
 /// The plant simulator (`cdpr_model::sim::Plant` with the quasi-static plate on its cables)
@@ -32,6 +41,7 @@ pub struct SimDrive {
     enabled: bool,
     last_setpoint: u32,
     sequence: u32,
+    truth: Truth,
 }
 
 /// The simulator could not start at the requested pose.
@@ -68,6 +78,7 @@ impl SimDrive {
                 q_measured: Vector8::zeros(),
                 sphere_orientation: None,
                 sphere_gyro: None,
+                plate_measured: None,
             },
             &mut out,
         );
@@ -88,6 +99,7 @@ impl SimDrive {
             enabled: false,
             last_setpoint: 0,
             sequence: 0,
+            truth: Truth::default(),
         })
     }
 
@@ -136,5 +148,50 @@ impl Drive for SimDrive {
         fb.imu_gyro = [out.imu.gyro.x, out.imu.gyro.y, out.imu.gyro.z];
         fb.imu_accel = [out.imu.accel.x, out.imu.accel.y, out.imu.accel.z];
         fb.imu_orientation = quaternion_of(&out.imu.orientation);
+        self.fill_truth(now_ns, &out);
+    }
+
+    fn truth(&self) -> Option<&Truth> {
+        Some(&self.truth)
+    }
+}
+
+impl SimDrive {
+    /// The true state of the plant after a step, into the truth sample.
+    fn fill_truth(&mut self, now_ns: u64, out: &PlantOutput) {
+        let t = &mut self.truth;
+        let pose = out.plate.pose;
+        let sphere = out.sphere;
+        let report = self.plant.plate_model.report();
+        t.timestamp_ns = now_ns;
+        t.feedback_sequence = self.sequence;
+        t.flags = 0;
+        t.set(Truth::SLACK, report.slack.iter().any(|s| *s));
+        t.set(Truth::FELL, report.status == cdpr_model::sim::PlateStatus::Fell);
+        for (k, slipping) in sphere.slipping.iter().enumerate() {
+            t.set(Truth::SLIP_1 << k, *slipping);
+        }
+        t.plate_position = [pose.p.x, pose.p.y, pose.p.z];
+        t.plate_orientation = quaternion_of(&pose.r);
+        t.plate_angular_velocity = [out.plate_omega.x, out.plate_omega.y, out.plate_omega.z];
+        let o2 = pose.p + pose.r * self.plant.sphere_center();
+        t.sphere_center = [o2.x, o2.y, o2.z];
+        t.sphere_orientation = quaternion_of(&sphere.orientation);
+        t.sphere_angular_velocity = [sphere.omega.x, sphere.omega.y, sphere.omega.z];
+        let rel = pose.r * sphere.omega_rel;
+        t.sphere_relative_velocity = [rel.x, rel.y, rel.z];
+        let slip = out.contacts.slip_velocity;
+        t.wheel_slip = [slip.x.abs(), slip.y.abs(), slip.z.abs()];
+        t.wheel_angles = [out.plate.phi.x, out.plate.phi.y, out.plate.phi.z];
+        t.tensions = match out.plate.tensions {
+            Some(v) => {
+                let mut a = [0.0; 8];
+                a.copy_from_slice(v.as_slice());
+                a
+            }
+            None => [0.0; 8],
+        };
+        t.motor_positions.copy_from_slice(out.servo.q.as_slice());
+        t.theta_e = theta_e(&pose.r);
     }
 }

@@ -12,6 +12,7 @@
 //! | `feedback` | subscriber | publisher | subscribers |
 //! | `telemetry` | publisher | | subscribers |
 //! | `event` | publisher (with history) | | subscribers |
+//! | `truth` | | publisher (a simulated drive only) | subscribers (recorder, TUI, tests) |
 //!
 //! Nodes are made by [`node`]: from an explicit prefix (tests and parallel instances get
 //! their own namespace) or the iceoryx2 default config. Stale resources of dead nodes (a
@@ -19,7 +20,9 @@
 
 use core::time::Duration;
 
-use cdpr_msgs::{DriveFeedback, DriveSetpoint, Event, OperatorCommand, ServiceNames, Stream, Telemetry};
+use cdpr_msgs::{
+    DriveFeedback, DriveSetpoint, Event, OperatorCommand, ServiceNames, Stream, Telemetry, Truth,
+};
 pub use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure, NodeWaitFailure};
 use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
@@ -287,19 +290,35 @@ impl CorePorts {
     }
 }
 
-/// A drive's ports (the simulator or a real drive process): setpoints in, feedback out.
+/// A drive's ports (the simulator or a real drive process): setpoints in, feedback out,
+/// and, for a simulated drive, its ground truth.
 #[derive(Debug)]
 pub struct DrivePorts {
     setpoint: Sub<DriveSetpoint>,
     feedback: Pub<DriveFeedback>,
+    truth: Option<Pub<Truth>>,
 }
 
 impl DrivePorts {
-    pub fn open(node: &Node<ipc::Service>, names: &ServiceNames) -> Result<Self, IpcError> {
+    /// The ports of a drive; `truth`: also publish the ground truth (a simulated drive).
+    pub fn open(node: &Node<ipc::Service>, names: &ServiceNames, truth: bool) -> Result<Self, IpcError> {
         Ok(Self {
             setpoint: subscriber(node, names, Stream::Setpoint)?,
             feedback: publisher(node, names, Stream::Feedback)?,
+            truth: if truth {
+                Some(publisher(node, names, Stream::Truth)?)
+            } else {
+                None
+            },
         })
+    }
+
+    /// Publishes a truth sample (nothing when the ports were opened without truth).
+    pub fn publish_truth(&self, t: &Truth) -> Result<(), IpcError> {
+        match &self.truth {
+            Some(p) => send(p, *t),
+            None => Ok(()),
+        }
     }
 
     /// Drains the setpoints, keeping the newest in `slot`; whether anything arrived.
@@ -343,6 +362,30 @@ impl ClientPorts {
     pub fn receive_event(&self) -> Result<Option<Event>, IpcError> {
         Ok(self
             .event
+            .receive()
+            .map_err(IpcError::Receive)?
+            .map(|s| *s.payload()))
+    }
+}
+
+/// A subscriber to a simulated drive's ground truth (`cdpr/<robot>/truth`): what recorders,
+/// displays and tests compare the live system with. The core never opens it.
+#[derive(Debug)]
+pub struct TruthPort {
+    truth: Sub<Truth>,
+}
+
+impl TruthPort {
+    pub fn open(node: &Node<ipc::Service>, names: &ServiceNames) -> Result<Self, IpcError> {
+        Ok(Self {
+            truth: subscriber(node, names, Stream::Truth)?,
+        })
+    }
+
+    /// The next truth sample, oldest first, if any.
+    pub fn receive(&self) -> Result<Option<Truth>, IpcError> {
+        Ok(self
+            .truth
             .receive()
             .map_err(IpcError::Receive)?
             .map(|s| *s.payload()))

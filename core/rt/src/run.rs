@@ -120,7 +120,7 @@ pub fn run_drive(
     config: &Config,
 ) -> Result<u64, IpcError> {
     let node = node("cdpr-drive", config)?;
-    let ports = DrivePorts::open(&node, names)?;
+    let ports = DrivePorts::open(&node, names, drive.truth().is_some())?;
     let mut setpoint: Option<DriveSetpoint> = None;
     let mut feedback = DriveFeedback::default();
     let period = Duration::from_secs_f64(1.0 / rate_hz);
@@ -145,6 +145,9 @@ pub fn run_drive(
             &mut feedback,
         );
         ports.publish_feedback(&feedback)?;
+        if let Some(t) = drive.truth() {
+            ports.publish_truth(t)?;
+        }
         cycles += 1;
         if !pace(&node, &mut next, period) {
             break;

@@ -9,7 +9,9 @@
 //! One tick, top to bottom (the order of [`CoreTick::step`]):
 //! 1. **feedback**: the newest [`DriveFeedback`], if new, is validated; a valid one feeds the
 //!    safety watchdog and the estimate: forward kinetostatics warm-started from the last
-//!    estimate, and the sphere's absolute rate `ω = 0R2 · gyro` from the IMU;
+//!    estimate on the stable branch (`PlateEstimator`: a plate falls from an unstable
+//!    equilibrium, so must its estimate), and the sphere's absolute rate `ω = 0R2 · gyro`
+//!    from the IMU;
 //! 2. **commands**: each one is validated (`cdpr-msgs`), stale sequences are refused, e-stop,
 //!    reset and hold go to the safety state machine, and the newest valid motion command
 //!    becomes the active one. A refused command only produces an event naming the field;
@@ -59,7 +61,7 @@
 use cdpr_model::control::{
     AnyController, CommandStatus, ControlInput, ControlOutput, Controller, ControllerKind,
 };
-use cdpr_model::kinetostatics::{forward, ForwardOptions, ForwardSolution, Guess};
+use cdpr_model::kinetostatics::{ForwardOptions, ForwardSolution, Guess, PlateEstimator};
 use cdpr_model::rotation::{exp_so3, theta_e};
 use cdpr_model::safety::{Decision, Safety, SafetyConfig, SafetyState as ModelState};
 use cdpr_model::shaping::{ShapeLimits, Shaper};
@@ -100,7 +102,8 @@ pub struct TickConfig {
     pub controller: ControllerKind,
     /// Where the setpoint starts (plate position, F0, m).
     pub home: Vector3,
-    /// Forward kinetostatics options of the pose estimate.
+    /// Forward kinetostatics options of the pose estimate (stability must be on for the
+    /// estimator to follow a falling plate).
     pub estimate: ForwardOptions,
 }
 
@@ -140,10 +143,9 @@ impl TickConfig {
             },
             controller: ControllerKind::Kinetostatic,
             home: (p_min + p_max) * 0.5,
-            estimate: ForwardOptions {
-                stability: false,
-                ..ForwardOptions::default()
-            },
+            // Stability on: the estimator must tell an unstable branch (which no real plate
+            // stays on) from the stable one the plate falls to (`PlateEstimator`).
+            estimate: ForwardOptions::default(),
         }
     }
 }
@@ -252,6 +254,7 @@ pub struct CoreTick {
     feedback_rejection: Option<Rejection>,
     feedback_fault: u32,
     estimate: Option<ForwardSolution>,
+    estimator: PlateEstimator,
     sphere_rate: Option<Vector3>,
     tilt_measured: Option<f64>,
     /// The sphere orientation the shaped rates add up to (`0R2` target, from the identity at
@@ -297,6 +300,7 @@ impl CoreTick {
             feedback_rejection: None,
             feedback_fault: 0,
             estimate: None,
+            estimator: PlateEstimator::new(cfg.estimate),
             sphere_rate: None,
             tilt_measured: None,
             sphere_target: Matrix3::identity(),
@@ -340,6 +344,7 @@ impl CoreTick {
             q_measured: Vector8::zeros(),
             sphere_orientation: None,
             sphere_gyro: None,
+            plate_measured: None,
         };
         self.controller.step(&input, &mut self.control);
     }
@@ -505,6 +510,7 @@ impl CoreTick {
                 sphere_gyro: self
                     .feedback
                     .and_then(|f| f.imu_gyro().map(|g| Vector3::from(*g))),
+                plate_measured: self.estimate.filter(|e| e.converged).map(|e| e.pose),
             };
             self.controller.step(&input, &mut self.control);
         }

@@ -15,7 +15,7 @@ fn a_command_through_the_ports_moves_the_setpoint_the_drive_receives() {
     let drive_node = node("drive", &config).unwrap();
     let client_node = node("client", &config).unwrap();
     let core = CorePorts::open(&core_node, &names).unwrap();
-    let drive = DrivePorts::open(&drive_node, &names).unwrap();
+    let drive = DrivePorts::open(&drive_node, &names, false).unwrap();
     let client = ClientPorts::open(&client_node, &names).unwrap();
 
     let mut rig = support::Rig::new();

@@ -1,5 +1,7 @@
 //! The sphere panel: desired vs measured absolute sphere rate about x, y and z over the
-//! history window (one chart per axis, so each has its own scale), with the current error.
+//! history window (one chart per axis, so each has its own scale), with the current error;
+//! on a simulated robot also the *true* rate (the drive's ground truth), so a measurement
+//! that disagrees with what the sphere really does is seen at once.
 //!
 //! Too small for charts, it falls back to the numbers.
 
@@ -16,23 +18,30 @@ use crate::state::AppState;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
-/// Current desired, measured (if valid) and error per axis.
-fn current(state: &AppState) -> Option<([f64; 3], Option<[f64; 3]>)> {
+/// Current desired, measured (if valid) and true (if a fresh truth exists) per axis.
+fn current(state: &AppState) -> Option<([f64; 3], Option<[f64; 3]>, Option<[f64; 3]>)> {
     let t = state.telemetry.as_ref()?;
-    Some((t.sphere_rate_desired, t.sphere_rate_measured().copied()))
+    let truth = state.fresh_truth(state.now).map(|x| x.sphere_angular_velocity);
+    Some((t.sphere_rate_desired, t.sphere_rate_measured().copied(), truth))
 }
 
 pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
-    let block = panel(Line::from(vec![
+    let has_truth = state.fresh_truth(state.now).is_some();
+    let mut title = vec![
         Span::raw(" Sphere rate (rad/s): "),
         Span::styled("desired", Style::new().fg(Color::Cyan)),
         Span::raw(" vs "),
         Span::styled("measured", Style::new().fg(Color::Yellow)),
-        Span::raw(" "),
-    ]));
+    ];
+    if has_truth {
+        title.push(Span::raw(" vs "));
+        title.push(Span::styled("true", Style::new().fg(Color::Green)));
+    }
+    title.push(Span::raw(" "));
+    let block = panel(Line::from(title));
     let inner = block.inner(area);
     block.render_into(area, buf);
-    let Some((des, meas)) = current(state) else {
+    let Some((des, meas, truth)) = current(state) else {
         Paragraph::new(Line::styled(
             "waiting for telemetry",
             Style::new().fg(Color::DarkGray),
@@ -43,7 +52,7 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
     if inner.height < 9 || inner.width < 30 {
         let mut lines = Vec::with_capacity(3);
         for k in 0..3 {
-            lines.push(Line::raw(match meas {
+            let mut line = match meas {
                 Some(m) => format!(
                     "ω{} des {:+.3} meas {:+.3} err {:+.3}",
                     AXES[k],
@@ -52,7 +61,11 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
                     des[k] - m[k]
                 ),
                 None => format!("ω{} des {:+.3} meas -", AXES[k], des[k]),
-            }));
+            };
+            if let Some(tr) = truth {
+                line.push_str(&format!(" true {:+.3}", tr[k]));
+            }
+            lines.push(Line::raw(line));
         }
         Paragraph::new(lines).render_into(inner, buf);
         return;
@@ -73,16 +86,24 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
             .filter(|s| s.t >= t_start)
             .filter_map(|s| s.measured.map(|m| (s.t - t_end, m[k])))
             .collect();
+        let truth_line: Vec<(f64, f64)> = state
+            .history
+            .iter()
+            .filter(|s| s.t >= t_start)
+            .filter_map(|s| s.truth.map(|m| (s.t - t_end, m[k])))
+            .collect();
         let peak = desired
             .iter()
             .chain(&measured)
+            .chain(&truth_line)
             .fold(0.1f64, |a, p| a.max(p.1.abs()))
             * 1.1;
         let err = match meas {
             Some(m) => format!("err {:+.3}", des[k] - m[k]),
             None => "meas -".to_string(),
         };
-        let title = format!("ω{} des {:+.3} {err}", AXES[k], des[k]);
+        let true_now = truth.map(|tr| format!(" true {:+.3}", tr[k])).unwrap_or_default();
+        let title = format!("ω{} des {:+.3} {err}{true_now}", AXES[k], des[k]);
         let chart = Chart::new(vec![
             Dataset::default()
                 .name("desired")
@@ -96,6 +117,12 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
                 .graph_type(GraphType::Line)
                 .style(Style::new().fg(Color::Yellow))
                 .data(&measured),
+            Dataset::default()
+                .name("true")
+                .marker(Marker::Braille)
+                .graph_type(GraphType::Line)
+                .style(Style::new().fg(Color::Green))
+                .data(&truth_line),
         ])
         .block(ratatui::widgets::Block::new().title(Line::raw(title)))
         .x_axis(ChartAxis::default().bounds([-HISTORY_WINDOW_S, 0.0]))

@@ -35,6 +35,10 @@ pub struct TelemetryJson {
     /// absolute orientation is held. Absent in recordings made before it existed.
     #[serde(default)]
     pub task_control: bool,
+    /// No equilibrium keeps the tension margin at the commanded position: the margin is
+    /// relaxed to the bounds. Absent in recordings made before it existed.
+    #[serde(default)]
+    pub margin_relaxed: bool,
     /// This sample is re-published from a recording, not live.
     pub playback: bool,
     /// The pose estimate converged.
@@ -106,6 +110,7 @@ impl From<&Telemetry> for TelemetryJson {
             feasible: t.has(Telemetry::FEASIBLE),
             compensation_active: t.has(Telemetry::COMPENSATION_ACTIVE),
             task_control: t.has(Telemetry::TASK_CONTROL),
+            margin_relaxed: t.has(Telemetry::MARGIN_RELAXED),
             playback: t.has(Telemetry::PLAYBACK),
             estimate_valid: t.has(Telemetry::ESTIMATE_VALID),
             unknown_flags: codes::unknown_bits(t.flags, Telemetry::KNOWN_FLAGS),
@@ -177,6 +182,7 @@ impl TryFrom<&TelemetryJson> for Telemetry {
         t.set(Telemetry::FEASIBLE, j.feasible);
         t.set(Telemetry::COMPENSATION_ACTIVE, j.compensation_active);
         t.set(Telemetry::TASK_CONTROL, j.task_control);
+        t.set(Telemetry::MARGIN_RELAXED, j.margin_relaxed);
         t.set(Telemetry::PLAYBACK, j.playback);
         t.set(Telemetry::ESTIMATE_VALID, j.estimate_valid);
         t.set(Telemetry::TILT_MEASURED_VALID, j.tilt_measured.is_some());

@@ -161,6 +161,17 @@ pub fn example(name: &str) -> Value {
             telemetry_published: 1250,
             events_published: 3,
         }),
+        "Truth" => {
+            let mut t = cdpr_msgs::Truth {
+                theta_e: 0.17,
+                tensions: [20.0; 8],
+                sphere_angular_velocity: [0.5, 0.0, 0.0],
+                ..cdpr_msgs::Truth::default()
+            };
+            t.set(cdpr_msgs::Truth::SLIP_1 << 1, true);
+            t.flags |= 1 << 20;
+            value(&cdpr_json::TruthJson::from(&t))
+        }
         other => panic!("no example for schema {other}; add one to tests/common/mod.rs"),
     }
 }
@@ -172,6 +183,7 @@ pub fn decode_as(name: &str, bytes: &[u8]) -> Result<(), DecodeError> {
     }
     match name {
         "Telemetry" => d::<TelemetryJson>(bytes),
+        "Truth" => d::<cdpr_json::TruthJson>(bytes),
         "Tensions" => d::<TensionsJson>(bytes),
         "Event" => d::<EventJson>(bytes),
         "OperatorCommand" => d::<OperatorCommandJson>(bytes),

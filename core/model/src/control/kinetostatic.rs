@@ -12,13 +12,20 @@
 //! solutions (a backward difference: half a tick of lag, which is why it is cheap and
 //! needs no derivative of the optimiser).
 //!
+//! The wheels turn the sphere in the frame the plate is really in: `R_eq` corrected by the
+//! filtered offset of the measured plate orientation ([`super::PlateFrame`]), with the rate
+//! `ω_plate` carried over likewise. Where the plate is at `R_eq` (the usual case) this is
+//! the law above exactly; where it is not (it fell from an unstable equilibrium, it lags)
+//! the sphere still turns about the commanded axes.
+//!
 //! Each solve is warm-started from the last feasible one (extrapolated from the two before
 //! when they are consecutive), so along a path it costs one or two SQP steps. When no orientation balances within the tension limits the last feasible
 //! command is held and the tick is flagged ([`CommandStatus::Held`]) rather than sending
 //! lengths the model says cannot be in equilibrium.
 
 use super::{
-    plate_rate, support_pose, wheel_rates, write_command, Command, EquilibriumTrack, WheelIntegrator,
+    plate_rate, support_pose, wheel_rates, write_command, Command, EquilibriumTrack, PlateFrame,
+    WheelIntegrator,
 };
 use super::{CommandStatus, ControlInput, ControlOutput, Controller};
 use crate::kinematics::Pose;
@@ -41,6 +48,8 @@ pub struct KinetostaticController {
     /// Orientation commanded on the previous tick, for the plate rate.
     prev_r: Option<Matrix3>,
     wheels: WheelIntegrator,
+    /// The measured plate frame the wheels turn the sphere in.
+    pub frame: PlateFrame,
 }
 
 impl KinetostaticController {
@@ -48,11 +57,15 @@ impl KinetostaticController {
     pub fn new(robot: &Robot) -> Self {
         Self {
             robot: robot.clone(),
-            options: InverseOptions::default(),
+            options: InverseOptions {
+                tension_margin: robot.t_margin,
+                ..InverseOptions::default()
+            },
             predict: true,
             track: EquilibriumTrack::default(),
             prev_r: None,
             wheels: WheelIntegrator::new(),
+            frame: PlateFrame::default(),
         }
     }
 
@@ -68,6 +81,7 @@ impl Controller for KinetostaticController {
         let zero = Vector3::zeros();
         let mut stable = None;
         let mut iterations = 0;
+        let mut margin_relaxed = false;
         // The pose to command, the velocity of its origin, and how it came about.
         let (pose, v, status) = if sp.on_support {
             self.track.prev = None;
@@ -75,10 +89,11 @@ impl Controller for KinetostaticController {
         } else {
             let p = &sp.plate_position;
             let phi = self.wheels.phi;
-            let (inv, it) = self.track.solve(self.predict, &self.options, |guess, opts| {
+            let (inv, it, relaxed) = self.track.solve(self.predict, &self.options, |guess, opts| {
                 inverse(&self.robot, p, &zero, &phi, guess, opts)
             });
             iterations = it;
+            margin_relaxed = relaxed;
             let held = self.track.record(&inv).copied();
             if inv.feasible {
                 stable = self.options.stability.then_some(inv.stability.stable);
@@ -99,17 +114,29 @@ impl Controller for KinetostaticController {
             input.dt,
             self.wheels.started,
         );
-        let phi_dot = wheel_rates(&self.robot, &pose.r, &sp.sphere_omega, &plate_omega);
+        // On the support the support pose is the truth; hanging, the measured frame.
+        let measured = if sp.on_support {
+            self.frame = PlateFrame::default();
+            None
+        } else {
+            input.plate_measured.as_ref()
+        };
+        let map = self.frame.update(&pose.r, measured, input.dt);
+        let omega_map = self.frame.rate(&map.offset_rate, &plate_omega);
+        let phi_dot = wheel_rates(&self.robot, &map.r, &sp.sphere_omega, &omega_map);
         self.wheels.advance(phi_dot, input.dt);
+        // The rate feedforward is that of the commanded pose with these wheel rates.
+        let sphere_omega = pose.r * self.robot.wrist.omega_rel(&phi_dot) + plate_omega;
         let cmd = Command {
             pose,
             status,
             v,
             plate_omega,
-            sphere_omega: sp.sphere_omega,
+            sphere_omega,
             phi_dot,
             stable,
             iterations,
+            margin_relaxed,
         };
         write_command(&self.robot, &self.wheels.phi, &cmd, out);
     }

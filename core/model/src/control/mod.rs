@@ -24,12 +24,14 @@
 //! injected), plain data out ([`ControlOutput`], overwritten in place), every piece of
 //! scratch made at construction. Nothing reads a clock.
 
+mod frame;
 mod kinetostatic;
 mod plain;
 mod task;
 #[cfg(test)]
 mod tests;
 
+pub use frame::{MappedFrame, PlateFrame, FRAME_JUMP, FRAME_TIME_CONSTANT};
 pub use kinetostatic::KinetostaticController;
 pub use plain::PlainController;
 pub use task::TaskController;
@@ -61,6 +63,11 @@ pub struct ControlInput {
     /// The IMU's gyro (F2, rad/s) of the same sample: smooth where the orientation estimate
     /// jitters, biased where it is not, so the task law fuses the two.
     pub sphere_gyro: Option<Vector3>,
+    /// The plate pose estimated from `q_measured` (forward kinetostatics on the stable
+    /// branch, [`crate::kinetostatics::PlateEstimator`]), when the estimate converged. The
+    /// kinetostatic and task laws turn the sphere in this frame ([`PlateFrame`]); the plain
+    /// law, the paper's, ignores it.
+    pub plate_measured: Option<Pose>,
 }
 
 /// How a tick's command came about.
@@ -111,6 +118,9 @@ pub struct ControlOutput {
     pub stable: Option<bool>,
     /// Solver iterations spent this tick (inverse kinetostatics; 0 for the plain law).
     pub iterations: usize,
+    /// No equilibrium kept the robot's tension margin (`[tension] margin`) at the
+    /// commanded position: the command's tensions may lie anywhere within the bounds.
+    pub margin_relaxed: bool,
 }
 
 impl ControlOutput {
@@ -126,6 +136,7 @@ impl ControlOutput {
             status: CommandStatus::Ok,
             stable: None,
             iterations: 0,
+            margin_relaxed: false,
         }
     }
 }
@@ -210,9 +221,10 @@ impl AnyController {
     }
 
     /// Whether the law reads the measurements of [`ControlInput`] (the task law closes the
-    /// loop on the sphere's orientation), so it cannot be run ahead of the plant.
+    /// loop on the sphere's orientation; it and the kinetostatic law turn the sphere in the
+    /// measured plate frame), so it cannot be run ahead of the plant.
     pub fn reads_feedback(&self) -> bool {
-        matches!(self, AnyController::Task(_))
+        !matches!(self, AnyController::Plain(_))
     }
 
     pub fn kind(&self) -> ControllerKind {
@@ -262,6 +274,10 @@ impl WheelIntegrator {
     }
 }
 
+/// The fractions of the tension margin tried, in order, where the whole margin does not fit
+/// (the last, 0, is the bounds themselves).
+const RELAXED_MARGIN: [f64; 2] = [0.5, 0.0];
+
 /// What the two equilibrium laws keep between ticks: the last feasible inverse solution
 /// (the warm start, and what is held when a tick finds none) and the one of the tick before
 /// when both were feasible (for the predictor).
@@ -269,6 +285,8 @@ impl WheelIntegrator {
 pub(crate) struct EquilibriumTrack {
     pub last: Option<InverseSolution>,
     pub prev: Option<InverseSolution>,
+    /// The last solve had to relax the tension margin.
+    pub relaxed: bool,
 }
 
 impl EquilibriumTrack {
@@ -289,13 +307,50 @@ impl EquilibriumTrack {
 
     /// One tick's solve by `solve(guess, options)`: from the predicted start without
     /// restarts first (when `predict`), and, if that fails, from the last solution with
-    /// `options` (restarts included), so prediction never costs a solution. Returns the
-    /// solution and the iterations spent.
+    /// `options` (restarts included), so prediction never costs a solution. With a tension
+    /// margin in `options`, a tick where nothing balances with the margin is solved again
+    /// with half of it, then without it (the margin is *relaxed*, and the tick says so);
+    /// while it stays relaxed the margin is only tried warm, and only the last step
+    /// restarts, so a stretch without it does not pay for restarts every tick. Returns the solution, the iterations spent and whether the margin was relaxed.
     pub fn solve(
-        &self,
+        &mut self,
         predict: bool,
         options: &InverseOptions,
         solve: impl Fn(Option<&InverseSolution>, &InverseOptions) -> InverseSolution,
+    ) -> (InverseSolution, usize, bool) {
+        let with_margin = InverseOptions {
+            restarts: options.restarts && !self.relaxed,
+            ..*options
+        };
+        let (mut inv, mut iterations) = self.solve_with(predict, &with_margin, &solve);
+        let mut relaxed = false;
+        // Relaxed in steps, so the command keeps as much of the margin as some equilibrium
+        // has: half of it absorbs most servo lag where the whole does not fit.
+        for factor in RELAXED_MARGIN {
+            if inv.feasible || options.tension_margin <= 0.0 {
+                break;
+            }
+            let partial = InverseOptions {
+                tension_margin: options.tension_margin * factor,
+                restarts: options.restarts && factor == 0.0,
+                ..*options
+            };
+            let (r, it) = self.solve_with(predict, &partial, &solve);
+            iterations += it;
+            if r.feasible {
+                inv = r;
+                relaxed = true;
+            }
+        }
+        self.relaxed = relaxed;
+        (inv, iterations, relaxed)
+    }
+
+    fn solve_with(
+        &self,
+        predict: bool,
+        options: &InverseOptions,
+        solve: &impl Fn(Option<&InverseSolution>, &InverseOptions) -> InverseSolution,
     ) -> (InverseSolution, usize) {
         let predicted = self.predicted().filter(|_| predict);
         let mut inv = match &predicted {
@@ -342,6 +397,7 @@ pub(crate) struct Command {
     pub phi_dot: Vector3,
     pub stable: Option<bool>,
     pub iterations: usize,
+    pub margin_relaxed: bool,
 }
 
 /// Fills `out` with `cmd` at wheel angles `phi`: `q` and `q̇` at the pose, or, when the pose
@@ -365,6 +421,7 @@ pub(crate) fn write_command(robot: &Robot, phi: &Vector3, cmd: &Command, out: &m
     out.plate_omega = cmd.plate_omega;
     out.stable = cmd.stable;
     out.iterations = cmd.iterations;
+    out.margin_relaxed = cmd.margin_relaxed;
 }
 
 /// The plate's angular velocity (F0) from the orientation commanded on the tick before,

@@ -52,6 +52,7 @@ impl Controller for PlainController {
             phi_dot,
             stable: None,
             iterations: 0,
+            margin_relaxed: false,
         };
         write_command(&self.robot, &self.wheels.phi, &cmd, out);
     }

@@ -17,6 +17,10 @@
 //!    `ω_rel = Rᵀ (ω_cmd − ω_plate)` made exact over a tick (a rate law integrates the
 //!    discretisation error; this one cannot drift, because each tick aims at the target, not
 //!    at a rate);
+//!    The plate orientation `R` here is the one the plate is measured at (`R_cmd` corrected
+//!    by the filtered measured offset, [`super::PlateFrame`]), so a plate that is not where
+//!    it was commanded (fallen, lagging) does not turn the sphere's axes with it; and with
+//!    the axes right the orientation loop below stays a negative feedback;
 //! 3. closes the loop on the sphere's **measured** orientation (the IMU's estimate, when the
 //!    drive reports one): what the wheels cannot know (servo lag, the caster's friction
 //!    moment tilting the plate off the commanded equilibrium, slip) leaves the sphere off
@@ -39,7 +43,9 @@
 //! Pure and allocation-free: the robot is cloned at construction, every solve works on
 //! fixed-size matrices.
 
-use super::{plate_rate, support_pose, write_command, Command, EquilibriumTrack, WheelIntegrator};
+use super::{
+    plate_rate, support_pose, write_command, Command, EquilibriumTrack, PlateFrame, WheelIntegrator,
+};
 use super::{CommandStatus, ControlInput, ControlOutput, Controller};
 use crate::kinematics::Pose;
 use crate::kinetostatics::{inverse_sphere_center, InverseOptions, InverseSolution};
@@ -96,6 +102,8 @@ pub struct TaskController {
     /// The target of the previous tick (what the measurement of this tick is compared to).
     prev_target: Option<Matrix3>,
     wheels: WheelIntegrator,
+    /// The measured plate frame the wheels turn the sphere in.
+    pub frame: PlateFrame,
 }
 
 impl TaskController {
@@ -103,7 +111,10 @@ impl TaskController {
     pub fn new(robot: &Robot) -> Self {
         Self {
             robot: robot.clone(),
-            options: InverseOptions::default(),
+            options: InverseOptions {
+                tension_margin: robot.t_margin,
+                ..InverseOptions::default()
+            },
             predict: true,
             track: EquilibriumTrack::default(),
             prev_r: None,
@@ -116,6 +127,7 @@ impl TaskController {
             correction: Matrix3::identity(),
             prev_target: None,
             wheels: WheelIntegrator::new(),
+            frame: PlateFrame::default(),
         }
     }
 
@@ -172,16 +184,18 @@ impl Controller for TaskController {
         let c_s = self.robot.wrist.params.center;
         let mut stable = None;
         let mut iterations = 0;
+        let mut margin_relaxed = false;
         let (pose, status) = if sp.on_support {
             self.track.prev = None;
             (support_pose(sp), CommandStatus::OnSupport)
         } else {
             let x = self.sphere_center_command(&sp.plate_position, &sp.plate_orientation);
             let phi = self.wheels.phi;
-            let (inv, it) = self.track.solve(self.predict, &self.options, |guess, opts| {
+            let (inv, it, relaxed) = self.track.solve(self.predict, &self.options, |guess, opts| {
                 inverse_sphere_center(&self.robot, &x, &zero, &phi, guess, opts)
             });
             iterations = it;
+            margin_relaxed = relaxed;
             let held = self.track.record(&inv).copied();
             if inv.feasible {
                 stable = self.options.stability.then_some(inv.stability.stable);
@@ -197,11 +211,22 @@ impl Controller for TaskController {
         let plate_omega = plate_rate(self.prev_r.replace(pose.r), &pose.r, dt, self.wheels.started);
         self.correct_orientation(input, dt);
         self.prev_target = Some(sp.sphere_orientation_target);
-        // Where the sphere must be relative to the plate at the end of this tick.
+        // Where the sphere must be relative to the plate at the end of this tick, on the
+        // plate as measured (see `PlateFrame`): on the support, the support pose.
+        let measured = if sp.on_support {
+            self.frame = PlateFrame::default();
+            None
+        } else {
+            input.plate_measured.as_ref()
+        };
+        let map = self.frame.update(&pose.r, measured, dt);
         let aim = self.correction * sp.sphere_orientation_target;
-        let target = pose.r.transpose() * aim;
+        let target = map.r.transpose() * aim;
+        // A jump of the frame is a change of branch the sphere made with the plate, not a
+        // turn the wheels must make up in one tick: no increment then (the orientation loop
+        // takes the remaining error at its bounded rate).
         let rotation = match self.relative {
-            Some(rel) if running => log_so3(&(target * rel.transpose())),
+            Some(rel) if running && !map.jumped => log_so3(&(target * rel.transpose())),
             _ => zero,
         };
         let dphi = self.robot.wrist.wheel_rates(&rotation);
@@ -228,6 +253,7 @@ impl Controller for TaskController {
             phi_dot,
             stable,
             iterations,
+            margin_relaxed,
         };
         write_command(&self.robot, &self.wheels.phi, &cmd, out);
     }

@@ -33,6 +33,7 @@ fn drive(
             q_measured: out.q_cmd,
             sphere_orientation: None,
             sphere_gyro: None,
+            plate_measured: None,
         };
         c.step(&input, &mut out);
         f(&sp, &out);
@@ -194,6 +195,7 @@ fn kinetostatic_holds_the_last_feasible_pose_where_nothing_balances() {
             q_measured: Vector8::zeros(),
             sphere_orientation: None,
             sphere_gyro: None,
+            plate_measured: None,
         };
         c.step(&input, out);
     };

@@ -55,6 +55,11 @@ pub struct InverseOptions {
     /// balances" ~3× cheaper with the same verdicts on the samples measured. Off for the
     /// controllers, whose solves stay exactly as they were.
     pub stop_stalled: bool,
+    /// Keep every tension at least this far (N) inside `[t_min, t_max]`: the solve's bounds
+    /// become `[t_min + m, t_max - m]` (when that interval is not empty). 0 for the
+    /// design studies; the controllers use the robot's `[tension] margin` and fall back to 0
+    /// where nothing balances with it.
+    pub tension_margin: f64,
 }
 
 impl Default for InverseOptions {
@@ -65,6 +70,7 @@ impl Default for InverseOptions {
             stability: true,
             prefer_stable: true,
             stop_stalled: false,
+            tension_margin: 0.0,
         }
     }
 }
@@ -214,6 +220,12 @@ fn solve(
 ) -> InverseSolution {
     let p_d = target;
     let sc = Scales::of(robot);
+    let m = opts.tension_margin;
+    let margin = if m.is_finite() && m > 0.0 && robot.t_min + m < robot.t_max - m {
+        m
+    } else {
+        0.0
+    };
     let pb = Problem {
         robot,
         sc,
@@ -221,8 +233,8 @@ fn solve(
         p: *p_d,
         point,
         m_ext: *m_ext,
-        lo: robot.t_min / sc.force,
-        hi: robot.t_max / sc.force,
+        lo: (robot.t_min + margin) / sc.force,
+        hi: (robot.t_max - margin) / sc.force,
     };
     let finite = p_d
         .iter()

@@ -31,6 +31,7 @@
 //! allocates (`tests/kinetostatics_alloc.rs` counts), so the real-time loop can call it every
 //! tick, warm-started from the previous tick's solution.
 
+mod estimate;
 mod forward;
 mod inverse;
 mod newton;
@@ -47,6 +48,7 @@ mod tests_props;
 #[cfg(test)]
 mod tests_task;
 
+pub use estimate::{EstimateStatus, PlateEstimator};
 pub use forward::{forward, forward_cold, ForwardOptions, ForwardSolution, ForwardStatus, Guess};
 pub use inverse::{
     equilibrium_report, inverse, inverse_from, inverse_sphere_center, EquilibriumReport, InverseOptions,

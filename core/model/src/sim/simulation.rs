@@ -21,7 +21,7 @@ use super::record::{SimSummary, SummaryAccumulator, Tick};
 use super::ImuTruth;
 use crate::control::{support_pose, AnyController, ControlInput, ControlOutput, Controller, ControllerKind};
 use crate::kinematics::Pose;
-use crate::kinetostatics::{ForwardOptions, Guess};
+use crate::kinetostatics::{ForwardOptions, Guess, PlateEstimator};
 use crate::robot::Robot;
 use crate::rotation::theta_e;
 use crate::trajectory::{Setpoint, Trajectory};
@@ -92,6 +92,10 @@ pub struct Simulation {
     tick: Tick,
     output: Option<PlantOutput>,
     acc: SummaryAccumulator,
+    /// The plate estimated from the encoders, as the live core does it, for the laws that
+    /// turn the sphere in the measured plate frame (live = offline).
+    estimator: PlateEstimator,
+    robot: Robot,
 }
 
 impl Simulation {
@@ -147,6 +151,7 @@ impl Simulation {
             q_measured: Vector8::zeros(),
             sphere_orientation: None,
             sphere_gyro: None,
+            plate_measured: None,
         };
         let mut out = ControlOutput::at_rest(Vector8::zeros());
         controller.step(&input, &mut out);
@@ -188,6 +193,8 @@ impl Simulation {
             tick: blank_tick(),
             output: None,
             acc: SummaryAccumulator::new(opts.rate_hz, robot.t_min, robot.t_max),
+            estimator: PlateEstimator::new(ForwardOptions::default()),
+            robot: robot.clone(),
         };
         sim.record_start(&sp0);
         sim.input.q_measured = sim.tick.q_meas;
@@ -300,6 +307,7 @@ impl Simulation {
             tick: &mut self.tick,
             output: &mut self.output,
             acc: &mut self.acc,
+            estimator: Some((&mut self.estimator, &self.robot)),
         }
         .advance(&sp, t);
         Some(&self.tick)
@@ -380,6 +388,7 @@ impl Simulation {
                     tick: &mut *tick,
                     output: &mut *output,
                     acc: &mut *acc,
+                    estimator: None,
                 };
                 back.advance(&sp, t);
                 *k_done = k;
@@ -419,6 +428,9 @@ struct Back<'a> {
     tick: &'a mut Tick,
     output: &'a mut Option<PlantOutput>,
     acc: &'a mut SummaryAccumulator,
+    /// The encoder-based plate estimate for the controller's next input; `None` for a
+    /// feedforward law run ahead of the plant (which does not read it).
+    estimator: Option<(&'a mut PlateEstimator, &'a Robot)>,
 }
 
 impl Back<'_> {
@@ -467,6 +479,19 @@ impl Back<'_> {
             orientation_error: orientation_error(sp, &o.sphere.orientation),
         };
         self.input.q_measured = o.q_measured;
+        self.input.plate_measured = match &mut self.estimator {
+            // On the support the support pose is the truth (the laws use it directly).
+            Some((est, _)) if sp.on_support => {
+                est.reset();
+                None
+            }
+            Some((est, robot)) => {
+                let seed = Guess::from_pose(robot, &self.out.pose, &self.out.phi, &Vector3::zeros());
+                let e = est.update(robot, &o.q_measured, &seed);
+                e.converged.then_some(e.pose)
+            }
+            None => None,
+        };
         self.input.sphere_orientation = Some(o.imu.orientation);
         self.input.sphere_gyro = Some(o.imu.gyro);
         self.acc.add(self.tick);

@@ -50,7 +50,7 @@ fn hash(ticks: &[Tick]) -> u64 {
 
 #[test]
 fn ticks_cover_the_trajectory_at_the_rate() {
-    let robot = Robot::default_robot();
+    let robot = Robot::paper_criterion();
     let tr = trajectory("trajectory1.toml");
     for rate in [200.0, 1000.0] {
         let (ticks, s) = run(&robot, &tr, &opts(ControllerKind::Plain, rate, true, true));
@@ -73,7 +73,7 @@ fn without_noise_or_slip_the_imu_reads_the_rate_the_wheels_produce() {
     // perfect IMU and wheels that stick, the measured rate is the plate's rate plus what the
     // wheels turn, ω = ω_p + R J_w φ̇, to rounding; what is left between measured and
     // desired is the winch servos' tracking (and, off the support, the plate's motion).
-    let robot = Robot::default_robot();
+    let robot = Robot::paper_criterion();
     for (file, kind) in [
         ("trajectory1.toml", ControllerKind::Plain),
         ("trajectory3.toml", ControllerKind::Plain),
@@ -96,7 +96,7 @@ fn without_noise_or_slip_the_imu_reads_the_rate_the_wheels_produce() {
 
 #[test]
 fn on_the_support_the_sphere_follows_the_command_within_the_servo_lag() {
-    let robot = Robot::default_robot();
+    let robot = Robot::paper_criterion();
     let tr = trajectory("trajectory1.toml");
     let (ticks, s) = run(&robot, &tr, &opts(ControllerKind::Plain, 1000.0, false, false));
     // Plate fixed: the error is only the winches' tracking of the loop strands.
@@ -122,12 +122,12 @@ fn on_the_support_the_sphere_follows_the_command_within_the_servo_lag() {
 fn weak_contacts_slip_and_lose_rate() {
     // Weak preload (0.3 N per wheel): the torque the sphere needs exceeds the contacts' limit
     // and the wheels slip, as on the prototype; the default preload never slips.
-    let mut weak = Robot::default_robot();
+    let mut weak = Robot::paper_criterion();
     weak.sim.contact.normal_force = [0.3; 3];
     let tr = trajectory("trajectory1.toml");
     let o = opts(ControllerKind::Plain, 1000.0, false, true);
     let (ticks, s) = run(&weak, &tr, &o);
-    let (_, good) = run(&Robot::default_robot(), &tr, &o);
+    let (_, good) = run(&Robot::paper_criterion(), &tr, &o);
     assert!(s.slip_ticks > 0 && good.slip_ticks == 0);
     assert!(ticks.iter().any(|k| k.slipping.iter().any(|&x| x)));
     assert!(
@@ -143,7 +143,7 @@ fn weak_contacts_slip_and_lose_rate() {
 
 #[test]
 fn same_seed_same_run_bit_for_bit() {
-    let robot = Robot::default_robot();
+    let robot = Robot::paper_criterion();
     let tr = trajectory("trajectory3.toml");
     for kind in ControllerKind::ALL {
         let a = SimOptions {
@@ -164,7 +164,7 @@ fn same_seed_same_run_bit_for_bit() {
 fn an_unstable_start_falls_to_a_stable_equilibrium() {
     // Trajectory 2 starts where Newton from the level pose finds an unstable equilibrium
     // (about 5 deg of tilt) for the plain command; the plate falls to the stable one near 31 deg.
-    let robot = Robot::default_robot();
+    let robot = Robot::paper_criterion();
     let tr = trajectory("trajectory2.toml");
     let sim = Simulation::new(&robot, &tr, &opts(ControllerKind::Plain, 1000.0, false, false)).unwrap();
     let k = sim.tick();
@@ -188,10 +188,12 @@ fn an_unstable_start_falls_to_a_stable_equilibrium() {
 
 #[test]
 fn where_the_least_tilt_equilibrium_is_stable_the_kinetostatic_law_holds_the_plate() {
-    // At (2.0, 1.75, 2.94) m the shipped robot's least-tilt equilibrium (21.4 deg) is stable.
+    // At (2.0, 1.75, 2.94) m the paper-criterion robot's least-tilt equilibrium (21.4 deg) is stable.
     // The kinetostatic law keeps the plate there and, compensating the tilt, turns the sphere
-    // as asked; the plain law's level command makes the plate turn over (~176 deg).
-    let robot = Robot::default_robot();
+    // as asked; the plain law's level command makes the plate turn over (~176 deg). Without
+    // the tension margin: the claim is about the least-tilt equilibrium itself.
+    let mut robot = Robot::paper_criterion();
+    robot.t_margin = 0.0;
     let text = r#"
         [start]
         plate_position = [2.0, 1.75, 2.94]
@@ -227,7 +229,7 @@ fn where_the_least_tilt_equilibrium_is_stable_the_kinetostatic_law_holds_the_pla
 #[test]
 fn a_plate_with_no_equilibrium_is_held_and_counted() {
     // Every winch reels in 0.5 m: no pose meets those lengths (the cables would stretch).
-    let robot = Robot::default_robot();
+    let robot = Robot::paper_criterion();
     let pose = Pose::at(Vector3::new(2.0, 1.75, 1.6));
     let q = robot.motor_coordinates(&pose, &Vector3::zeros()).unwrap();
     let g = Guess::from_pose(&robot, &pose, &Vector3::zeros(), &Vector3::zeros());
@@ -255,7 +257,7 @@ fn a_plate_with_no_equilibrium_is_held_and_counted() {
 
 #[test]
 fn summary_matches_the_ticks() {
-    let robot = Robot::default_robot();
+    let robot = Robot::paper_criterion();
     let tr = trajectory("trajectory2.toml");
     let (ticks, s) = run(
         &robot,
@@ -327,13 +329,14 @@ fn on_the_lifting_loops_robot_the_kinetostatic_law_removes_the_tilt_mismatch() {
 
 #[test]
 fn the_pipelined_run_is_the_sequential_run_bit_for_bit() {
-    // Every shipped trajectory, every law, both shipped robots: the two-stage pipeline
+    // Every shipped trajectory, every law, the default robot and the paper-criterion one
+    // (whose plate falls): the two-stage pipeline
     // (controller ahead on a second thread) must record exactly the ticks, summary, last
     // command and plant output of the one-thread run.
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let robots = [
         Robot::load(&root.join("configs/creator.toml")).unwrap(),
-        Robot::load(&root.join("configs/lifting-loops.toml")).unwrap(),
+        Robot::load(&root.join("configs/paper-criterion.toml")).unwrap(),
     ];
     let mut files: Vec<_> = std::fs::read_dir(root.join("configs/trajectories"))
         .unwrap()
@@ -384,7 +387,7 @@ fn the_pipelined_run_is_the_sequential_run_bit_for_bit() {
 fn a_pipelined_run_continues_a_stepped_one_exactly() {
     // Half stepped by hand, the rest pipelined: the same as stepping all the way; a
     // pipelined run of a finished simulation does nothing.
-    let robot = Robot::default_robot();
+    let robot = Robot::paper_criterion();
     let tr = trajectory("trajectory3.toml");
     let o = opts(ControllerKind::Kinetostatic, 50.0, true, true);
     let mut seq = Simulation::new(&robot, &tr, &o).unwrap();

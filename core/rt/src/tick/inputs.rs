@@ -40,14 +40,10 @@ impl CoreTick {
 
         let q = Vector8::from_column_slice(&fb.motor_positions);
         let zero = Vector3::zeros();
-        let guess = match &self.estimate {
-            Some(e) if e.converged => e.guess(),
-            _ => {
-                let phi = self.control.phi + self.phi_offset;
-                Guess::from_pose(&self.robot, &self.control.pose, &phi, &zero)
-            }
-        };
-        let sol = forward(&self.robot, &q, &zero, &guess, &self.cfg.estimate);
+        // The seed, when the estimator has no converged estimate to start from.
+        let phi = self.control.phi + self.phi_offset;
+        let seed = Guess::from_pose(&self.robot, &self.control.pose, &phi, &zero);
+        let sol = *self.estimator.update(&self.robot, &q, &seed);
         self.estimate = Some(sol);
 
         self.sphere_rate = match (fb.imu_gyro(), fb.imu_orientation()) {

@@ -63,6 +63,7 @@ impl CoreTick {
             Telemetry::TASK_CONTROL,
             matches!(self.controller, AnyController::Task(_)),
         );
+        t.set(Telemetry::MARGIN_RELAXED, c.margin_relaxed);
 
         t.sphere_rate_desired = arr3(&self.shaper.sphere_rate);
         t.wheel_rates = arr3(&c.phi_dot);
