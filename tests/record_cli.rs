@@ -165,8 +165,8 @@ fn a_recorded_session_has_every_stream_exports_plays_back_and_replays_bit_for_bi
     assert_eq!(r["setpoints_identical"].as_u64().unwrap(), compared, "{r}");
     assert_eq!(r["max_abs_motor_position_diff"], 0.0);
     assert!(out.join("replay.csv").is_file() && out.join("summary.json").is_file());
-    // With another config the replay still runs and reports what changed.
-    let other = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/creator.toml");
+    // With another config (another arrangement) the replay still runs and reports what changed.
+    let other = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper-criterion.toml");
     let r2: Value = serde_json::from_str(&ok(&[
         "replay",
         file.to_str().unwrap(),
