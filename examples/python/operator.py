@@ -74,8 +74,8 @@ def main() -> int:
             return 1
         status = query(f"{base}/status")
         print("status:", json.dumps(status))
-        if status.get("safety_state") in ("estop_latched", "fault", "restarted"):
-            print("robot is e-stopped, faulted or its core restarted; reset it first", file=sys.stderr)
+        if status.get("safety_state") in ("estop_latched", "fault"):
+            print("robot is e-stopped or faulted; reset it first", file=sys.stderr)
             return 1
 
         lease = 1.0

@@ -9,13 +9,7 @@
 //! - **drive feedback lost**: no feedback for `feedback_timeout` → fault: no new setpoints
 //!   until feedback returns *and* an explicit reset;
 //! - **e-stop**: latched; only an explicit reset clears it (and only while feedback is fresh);
-//! - **tension bound about to be violated** (capacity margin below `min_margin`) → stop;
-//! - **restarted**: a core that finds the drive already running (away from where a fresh
-//!   start would command it) latches `Restarted`: it holds where the winches are and
-//!   ignores motion commands until an explicit reset, because an operator still streaming
-//!   the commands it sent to the previous core must not be obeyed by surprise;
-//! - **shutdown**: the process was asked to stop: a controlled stop that no command can
-//!   cancel, then at rest the loop brakes and exits.
+//! - **tension bound about to be violated** (capacity margin below `min_margin`) → stop.
 
 /// Where the robot stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,9 +24,6 @@ pub enum SafetyState {
     EstopLatched,
     /// Drive feedback lost: hold, needs feedback back and a reset.
     Fault,
-    /// The core started while the drive was already running: hold where the winches are
-    /// until an explicit reset.
-    Restarted,
 }
 
 /// Why the state is what it is.
@@ -45,10 +36,6 @@ pub enum SafetyReason {
     TensionBound,
     /// An operator asked to stop (hold command).
     Requested,
-    /// The core (re)started beside a running drive.
-    Restarted,
-    /// The process is shutting down.
-    Shutdown,
 }
 
 /// What the loop must do this tick.
@@ -105,8 +92,6 @@ pub struct Safety {
     last_command_ns: Option<u64>,
     last_feedback_ns: Option<u64>,
     pending: Option<Transition>,
-    /// Set by [`Safety::shutdown`]: commands and resets no longer start motion.
-    shutting_down: bool,
 }
 
 impl Safety {
@@ -119,7 +104,6 @@ impl Safety {
             last_command_ns: None,
             last_feedback_ns: None,
             pending: None,
-            shutting_down: false,
         }
     }
 
@@ -144,10 +128,7 @@ impl Safety {
     /// A valid motion command arrived at `now`.
     pub fn command(&mut self, now: u64) {
         self.last_command_ns = Some(now);
-        if !self.shutting_down
-            && matches!(self.state, SafetyState::Stopping | SafetyState::Stopped)
-            && self.feedback_fresh(now)
-        {
+        if matches!(self.state, SafetyState::Stopping | SafetyState::Stopped) && self.feedback_fresh(now) {
             self.go(SafetyState::Ok, SafetyReason::None);
         }
     }
@@ -170,44 +151,12 @@ impl Safety {
         self.go(SafetyState::EstopLatched, SafetyReason::Estop);
     }
 
-    /// The core found the drive already running: latch [`SafetyState::Restarted`] (only
-    /// [`Safety::reset`] clears it; an e-stop or a feedback fault still take over).
-    pub fn restarted(&mut self) {
-        if !matches!(self.state, SafetyState::EstopLatched | SafetyState::Fault) {
-            self.go(SafetyState::Restarted, SafetyReason::Restarted);
-        }
-    }
-
-    /// The process must stop: a controlled stop at the limits that commands cannot cancel.
-    /// States that already hold (e-stop, fault, restarted) keep holding.
-    pub fn shutdown(&mut self) {
-        self.shutting_down = true;
-        if matches!(
-            self.state,
-            SafetyState::Ok | SafetyState::Stopping | SafetyState::Stopped
-        ) {
-            self.go(SafetyState::Stopping, SafetyReason::Shutdown);
-        }
-    }
-
-    /// Whether [`Safety::shutdown`] was called.
-    pub fn shutting_down(&self) -> bool {
-        self.shutting_down
-    }
-
-    /// Explicit reset: clears an e-stop, a feedback fault or the restarted latch when
-    /// feedback is fresh.
+    /// Explicit reset: clears an e-stop or a feedback fault when feedback is fresh.
     pub fn reset(&mut self, now: u64) -> Result<(), ResetRefused> {
         if !self.feedback_fresh(now) {
             return Err(ResetRefused::FeedbackMissing);
         }
-        if self.shutting_down {
-            return Ok(());
-        }
-        if matches!(
-            self.state,
-            SafetyState::EstopLatched | SafetyState::Fault | SafetyState::Restarted
-        ) {
+        if matches!(self.state, SafetyState::EstopLatched | SafetyState::Fault) {
             self.go(SafetyState::Stopped, SafetyReason::None);
         }
         Ok(())
@@ -246,9 +195,7 @@ impl Safety {
         }
         let decision = match self.state {
             SafetyState::Ok => Decision::Follow,
-            // Restarted holds actively where the winches are (the loop synced the
-            // setpoint to the measured state): a stop that is already at rest.
-            SafetyState::Stopping | SafetyState::Stopped | SafetyState::Restarted => Decision::Stop,
+            SafetyState::Stopping | SafetyState::Stopped => Decision::Stop,
             SafetyState::EstopLatched | SafetyState::Fault => Decision::Hold,
         };
         (decision, self.pending.take())
@@ -350,47 +297,6 @@ mod tests {
         assert_eq!(t.unwrap().reason, SafetyReason::TensionBound);
         let mut s = running();
         assert_eq!(s.tick(0, false, f64::NAN).0, Decision::Stop);
-    }
-
-    #[test]
-    fn restarted_holds_through_commands_until_a_reset() {
-        let mut s = Safety::new(SafetyConfig::default());
-        s.feedback(0);
-        s.restarted();
-        let (d, t) = s.tick(0, true, 10.0);
-        assert_eq!(d, Decision::Stop);
-        assert_eq!(t.unwrap().reason, SafetyReason::Restarted);
-        for k in 1..100 {
-            s.feedback(k * MS);
-            s.command(k * MS);
-            s.hold(k * MS);
-            assert_eq!(s.tick(k * MS, true, 10.0).0, Decision::Stop);
-            assert_eq!(s.state(), SafetyState::Restarted);
-        }
-        s.reset(100 * MS).unwrap();
-        assert_eq!(s.state(), SafetyState::Stopped);
-        s.command(101 * MS);
-        s.feedback(101 * MS);
-        assert_eq!(s.tick(101 * MS, true, 10.0).0, Decision::Follow);
-    }
-
-    #[test]
-    fn shutdown_is_a_stop_no_command_or_reset_cancels() {
-        let mut s = running();
-        s.shutdown();
-        s.feedback(MS);
-        let (d, t) = s.tick(MS, false, 10.0);
-        assert_eq!(d, Decision::Stop);
-        assert_eq!(t.unwrap().reason, SafetyReason::Shutdown);
-        s.command(2 * MS);
-        s.reset(2 * MS).unwrap();
-        s.feedback(2 * MS);
-        assert_eq!(s.tick(2 * MS, true, 10.0).0, Decision::Stop);
-        assert_eq!(s.state(), SafetyState::Stopped);
-        s.command(3 * MS);
-        s.feedback(3 * MS);
-        assert_eq!(s.tick(3 * MS, true, 10.0).0, Decision::Stop);
-        assert!(s.shutting_down());
     }
 
     #[test]

@@ -126,9 +126,6 @@ code_enum! {
         EstopLatched = 4, "estop_latched";
         /// A fault (lost feedback, drive fault, internal error); only `Reset` leaves it.
         Fault = 5, "fault";
-        /// The core started beside a drive that was already running (the previous core
-        /// died): it holds where the winches are, and only `Reset` leaves it.
-        Restarted = 6, "restarted";
     }
 }
 
@@ -181,11 +178,6 @@ code_enum! {
         OperatorRequest = 21, "operator_request";
         /// A bug or an unexpected model error; see the core's log.
         InternalError = 22, "internal_error";
-        /// The core (re)started beside a running drive and holds until a reset.
-        CoreRestarted = 23, "core_restarted";
-        /// The core process was asked to stop (SIGTERM, SIGINT): it
-        /// brings the robot to rest and brakes before it exits.
-        Shutdown = 24, "shutdown";
     }
 }
 

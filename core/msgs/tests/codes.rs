@@ -73,8 +73,7 @@ fn codes_are_pinned() {
             (2, "stopping"),
             (3, "stopped"),
             (4, "estop_latched"),
-            (5, "fault"),
-            (6, "restarted")
+            (5, "fault")
         ]
     );
     let reasons: Vec<_> = Reason::ALL.iter().map(|r| r.as_str()).collect();
@@ -104,8 +103,6 @@ fn codes_are_pinned() {
             "drive_fault",
             "operator_request",
             "internal_error",
-            "core_restarted",
-            "shutdown",
         ]
     );
     assert!(Reason::ALL.iter().enumerate().all(|(i, r)| r.code() == i as u32));

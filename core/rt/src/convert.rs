@@ -11,7 +11,6 @@ pub(crate) fn state_code(s: ModelState) -> SafetyState {
         ModelState::Stopped => SafetyState::Stopped,
         ModelState::EstopLatched => SafetyState::EstopLatched,
         ModelState::Fault => SafetyState::Fault,
-        ModelState::Restarted => SafetyState::Restarted,
     }
 }
 
@@ -23,8 +22,6 @@ pub(crate) fn reason_code(r: SafetyReason) -> Reason {
         SafetyReason::Estop => Reason::Estop,
         SafetyReason::TensionBound => Reason::TensionBound,
         SafetyReason::Requested => Reason::OperatorRequest,
-        SafetyReason::Restarted => Reason::CoreRestarted,
-        SafetyReason::Shutdown => Reason::Shutdown,
     }
 }
 

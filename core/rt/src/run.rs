@@ -1,20 +1,12 @@
 //! The two processes' loops: `cdpr core` and `cdpr sim`. They only move payloads between
 //! the ports and the pure parts ([`CoreTick`], [`Drive`]) on a clock, and stop cleanly on
-//! SIGINT/SIGTERM (iceoryx2's `node.wait` reports them). On such a request the core does not
-//! just vanish: it brings the setpoint to rest at the deceleration limit and publishes a
-//! disabled setpoint (the drive brakes) before it exits, logging "core stopped".
-//!
-//! Nodes are named `cdpr-core:<robot>` and `cdpr-drive:<robot>`, so that [`live_nodes`] can
-//! tell whether a system of that robot already runs on an iceoryx2 prefix (`cdpr up`
-//! refuses to start beside one).
+//! SIGINT/SIGTERM (iceoryx2's `node.wait` reports them).
 
 use std::time::{Duration, Instant};
 
 use cdpr_model::Robot;
 use cdpr_msgs::{DriveFeedback, DriveSetpoint, OperatorCommand, ServiceNames};
 use iceoryx2::config::Config;
-use iceoryx2::node::{Node, NodeListFailure, NodeState, NodeView};
-use iceoryx2::prelude::{ipc, CallbackProgression};
 
 use crate::drive::Drive;
 use crate::ipc::{node, wait, CorePorts, DrivePorts, IpcError, PORT_SETTINGS};
@@ -98,7 +90,7 @@ pub fn run_core_with(
     rt: Option<&RtRequest>,
 ) -> Result<u64, IpcError> {
     let cfg = *tick.config();
-    let node = node(&node_name(CORE_NODE, names), config)?;
+    let node = node("cdpr-core", config)?;
     let ports = CorePorts::open(&node, names)?;
     if let Some(req) = rt {
         crate::rt::apply(req);
@@ -108,13 +100,7 @@ pub fn run_core_with(
     let mut next = t0;
     let mut cycle = CoreCycle::new(t0);
     let mut ticks = 0u64;
-    tracing::info!(
-        robot = names.robot(),
-        period_ns = cfg.period_ns,
-        feedback_timeout_ns = cfg.safety.feedback_timeout_ns,
-        command_timeout_ns = cfg.safety.command_timeout_ns,
-        "core running"
-    );
+    tracing::info!(robot = names.robot(), period_ns = cfg.period_ns, "core running");
     loop {
         cycle.run(&mut tick, &ports)?;
         ticks += 1;
@@ -122,48 +108,18 @@ pub fn run_core_with(
             break;
         }
     }
-    // Asked to stop: come to rest within the limits, then brake. `node.wait` keeps
-    // reporting the request, so these ticks are paced by plain sleeps; bounded by the
-    // longest stop (`v_max / a_max`) and a second.
-    tracing::info!(ticks, "core stopping: bringing the setpoint to rest");
-    tick.shutdown();
-    let stop_by = Instant::now() + Duration::from_secs_f64(cfg.shape.v_max / cfg.shape.a_max + 1.0);
-    let mut next = Instant::now();
-    loop {
-        cycle.run(&mut tick, &ports)?;
-        ticks += 1;
-        if tick.braked() || Instant::now() >= stop_by {
-            break;
-        }
-        next += period;
-        if let Some(d) = next.checked_duration_since(Instant::now()) {
-            std::thread::sleep(d);
-        }
-    }
-    tracing::info!(ticks, braked = tick.braked(), "core stopped");
+    tracing::info!(ticks, "core stopped");
     Ok(ticks)
 }
 
-/// How long a drive asked to stop keeps following the core, waiting for it to come to rest
-/// and brake (a disabled setpoint): the core's longest stop at the default limits is 0.5 s.
-pub const DRIVE_STOP_GRACE: Duration = Duration::from_millis(1500);
-
-/// A drive asked to stop while no setpoint arrives for this long stops at once.
-pub const DRIVE_STOP_QUIET: Duration = Duration::from_millis(100);
-
 /// Runs a drive at `rate_hz` until SIGINT/SIGTERM. Returns the number of cycles run.
-///
-/// On the request it keeps cycling until the core brakes it (a disabled setpoint), the
-/// setpoints stop for [`DRIVE_STOP_QUIET`], or [`DRIVE_STOP_GRACE`] has passed: when the
-/// whole system is stopped at once (`cdpr up` died), the core's stop to rest still has a
-/// drive to command and feedback to watch.
 pub fn run_drive(
     drive: &mut impl Drive,
     rate_hz: f64,
     names: &ServiceNames,
     config: &Config,
 ) -> Result<u64, IpcError> {
-    let node = node(&node_name(DRIVE_NODE, names), config)?;
+    let node = node("cdpr-drive", config)?;
     let ports = DrivePorts::open(&node, names, drive.truth().is_some())?;
     let mut setpoint: Option<DriveSetpoint> = None;
     let mut feedback = DriveFeedback::default();
@@ -172,8 +128,8 @@ pub fn run_drive(
     let mut next = t0;
     let mut last = t0;
     let mut cycles = 0u64;
-    // One cycle; whether a fresh setpoint arrived, and whether it was a brake (disabled).
-    let mut cycle = |cycles: u64| -> Result<(bool, bool), IpcError> {
+    tracing::info!(robot = names.robot(), "drive running");
+    loop {
         let now = Instant::now();
         let dt = if cycles == 0 {
             period.as_secs_f64()
@@ -192,83 +148,11 @@ pub fn run_drive(
         if let Some(t) = drive.truth() {
             ports.publish_truth(t)?;
         }
-        Ok((fresh, setpoint.is_some_and(|s| !s.enabled())))
-    };
-    tracing::info!(robot = names.robot(), "drive running");
-    loop {
-        cycle(cycles)?;
         cycles += 1;
         if !pace(&node, &mut next, period) {
             break;
         }
     }
-    tracing::info!(cycles, "drive stopping: following the core until it brakes");
-    let start = Instant::now();
-    let mut last_fresh = start;
-    let mut next = start;
-    let braked = loop {
-        let (fresh, brake) = cycle(cycles)?;
-        cycles += 1;
-        let now = Instant::now();
-        if fresh {
-            last_fresh = now;
-            if brake {
-                break true;
-            }
-        }
-        if now - last_fresh >= DRIVE_STOP_QUIET || now - start >= DRIVE_STOP_GRACE {
-            break false;
-        }
-        next += period;
-        if let Some(d) = next.checked_duration_since(Instant::now()) {
-            std::thread::sleep(d);
-        }
-    };
-    tracing::info!(cycles, braked_by_core = braked, "drive stopped");
+    tracing::info!(cycles, "drive stopped");
     Ok(cycles)
-}
-
-/// Node name prefixes of the core and of a drive (`<prefix>:<robot>`).
-pub const CORE_NODE: &str = "cdpr-core";
-pub const DRIVE_NODE: &str = "cdpr-drive";
-
-fn node_name(role: &str, names: &ServiceNames) -> String {
-    format!("{role}:{}", names.robot())
-}
-
-/// A live core or drive node of a robot.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct LiveNode {
-    /// The node's name (`cdpr-core:<robot>` or `cdpr-drive:<robot>`).
-    pub name: String,
-    /// Its process.
-    pub pid: i32,
-}
-
-/// Listing the nodes of an iceoryx2 prefix failed.
-#[derive(Debug, thiserror::Error)]
-#[error("cannot list the iceoryx2 nodes: {0:?}")]
-pub struct ListError(pub NodeListFailure);
-
-/// The live core and drive nodes of `names`' robot on `config`'s prefix (dead ones, left by a
-/// SIGKILL, do not count). Reads the node registry only: no node is created.
-pub fn live_nodes(names: &ServiceNames, config: &Config) -> Result<Vec<LiveNode>, ListError> {
-    let wanted = [node_name(CORE_NODE, names), node_name(DRIVE_NODE, names)];
-    let mut found = Vec::new();
-    Node::<ipc::Service>::list(config, |state| {
-        if let NodeState::Alive(view) = &state {
-            if let Some(d) = view.details() {
-                let name = d.name().to_string();
-                if wanted.contains(&name) {
-                    found.push(LiveNode {
-                        name,
-                        pid: d.process_id().value(),
-                    });
-                }
-            }
-        }
-        CallbackProgression::Continue
-    })
-    .map_err(ListError)?;
-    Ok(found)
 }

@@ -22,11 +22,8 @@
 //!    position/velocity and a sphere rate within the velocity and acceleration limits;
 //! 5. **workspace**: the shaped position must lie in the config's box with a capacity margin
 //!    (plate mode, `R = I`: the static workspace of `docs/model.md`) of at least the safety
-//!    minimum. Velocity and pose-target motion looks ahead by its braking distance: when the
-//!    point where a stop at `a_max` would end leaves the workspace, the setpoint brakes
-//!    instead (reason `workspace_clamp`), so it comes to rest at the boundary within the
-//!    acceleration limit rather than stopping dead there. A shaped position outside all the
-//!    same (a concave boundary) stays at the last good position, at rest;
+//!    minimum; otherwise the setpoint stays at the last good position, at rest, and the
+//!    reason `workspace_clamp` is reported;
 //! 6. **control** (`cdpr_model::control`): inverse kinetostatics (warm) for the least-tilt
 //!    equilibrium, wheel rates that cancel the plate's own rotation, and `q`, `q̇`;
 //! 7. **out**: the drive setpoint (`ENABLE` clear on e-stop; none at all on a feedback
@@ -45,22 +42,6 @@
 //!   in the sphere, which the omni-wheels turn freely (and with slip) relative to the plate,
 //!   and the core has no measurement of that relative orientation, so the plate's tilt is
 //!   not derivable from the IMU; `tilt_predicted` is the same quantity at the commanded `q`.
-//!
-//! Restart (`tick/lifecycle.rs`): a core starts from where the winches are. At the first
-//! valid feedback, a drive found away from the core's home command (by more than
-//! [`TickConfig::restart_tolerance`]), moving, or acknowledging setpoints this core never
-//! sent, means the core restarted beside a running robot: the setpoint is synced to the
-//! measured state (forward kinetostatics; the commanded motor positions equal the measured
-//! ones) and the state latches `restarted` (reason `core_restarted`): the robot holds there,
-//! motion commands are not followed, and only a reset clears it (the bridge forwards only
-//! the holder's). Until the estimate allows the sync the setpoint is disabled (the drive
-//! brakes) and a reset is refused. What the law would command at the synced pose differs
-//! from the measured motors by a residual, which decays at
-//! [`TickConfig::restart_residual_rate`] once reset.
-//!
-//! Shutdown: [`CoreTick::shutdown`] (the process got SIGTERM or SIGINT)
-//! stops at the deceleration limit, no command can cancel it, and once at rest the setpoint
-//! is disabled (the drive brakes): [`CoreTick::braked`].
 //!
 //! Re-sync: a reset that clears a fault (e.g. after the drive or `cdpr sim` restarted)
 //! moves the setpoint to the pose estimated from the fresh feedback, at rest, so the plate
@@ -87,15 +68,10 @@ use cdpr_model::shaping::{ShapeLimits, Shaper};
 use cdpr_model::tension::{Method, Mode, TensionSolver};
 use cdpr_model::trajectory::{Setpoint, Trajectory};
 use cdpr_model::{Matrix3, Pose, Robot, Vector3, Vector8, N_CABLES, N_LOOPS};
-mod config;
-mod guard;
 mod inputs;
-mod lifecycle;
 mod stats;
 mod telemetry;
 
-pub use config::TickConfig;
-pub use lifecycle::RESTART_RATE_TOLERANCE;
 use stats::LoopStats;
 pub use stats::STATS_WINDOW;
 
@@ -111,12 +87,68 @@ const _: () = assert!(N_CABLES == cdpr_msgs::N_MOTORS && N_LOOPS == cdpr_msgs::N
 /// Capacity margin (N) above the minimum at which a workspace clamp is over.
 pub const CLAMP_HYSTERESIS_N: f64 = 0.5;
 
-/// How much farther than the braking look-ahead (m) the workspace must go on, with
-/// [`CLAMP_HYSTERESIS_N`] to spare, for a workspace clamp to be over.
-pub const CLAMP_HYSTERESIS_M: f64 = 0.01;
-
 /// Most events one tick reports; more are counted in [`TickOutputs::events_dropped`].
 pub const MAX_EVENTS: usize = 16;
+
+/// Everything a tick is configured with. Build it with [`TickConfig::for_robot`] and adjust.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickConfig {
+    /// Nominal tick period, ns (1 kHz: 1,000,000).
+    pub period_ns: u64,
+    pub shape: ShapeLimits,
+    pub safety: SafetyConfig,
+    pub command_limits: CommandLimits,
+    pub drive_limits: DriveLimits,
+    pub controller: ControllerKind,
+    /// Where the setpoint starts (plate position, F0, m).
+    pub home: Vector3,
+    /// Forward kinetostatics options of the pose estimate (stability must be on for the
+    /// estimator to follow a falling plate).
+    pub estimate: ForwardOptions,
+}
+
+impl TickConfig {
+    /// Defaults for `robot` at `rate_hz`: shaping and safety defaults of the model, command
+    /// ranges from the shaping limits and the workspace box, the kinetostatic controller,
+    /// home at the centre of the workspace box.
+    pub fn for_robot(robot: &Robot, rate_hz: f64) -> Self {
+        let shape = ShapeLimits::default();
+        let p_min = robot.workspace_min;
+        let p_max = robot.workspace_max;
+        Self {
+            period_ns: (1e9 / rate_hz).round() as u64,
+            shape,
+            safety: SafetyConfig::default(),
+            command_limits: CommandLimits {
+                max_plate_speed: 2.0 * shape.v_max,
+                // The plate's rotation is not commandable (8 motors, 9 DOF).
+                max_plate_angular_speed: 0.0,
+                max_sphere_angular_speed: 2.0 * shape.w_max,
+                position_min: [p_min.x, p_min.y, p_min.z],
+                position_max: [p_max.x, p_max.y, p_max.z],
+                min_duration_s: 0.05,
+                max_duration_s: 3600.0,
+                quaternion_tolerance: 1e-3,
+            },
+            drive_limits: DriveLimits {
+                // Loops pay out `l ∓ r_d φ` and the sphere turns without limit.
+                position_min: [-1e4; N_CABLES],
+                position_max: [1e4; N_CABLES],
+                max_rate: 20.0,
+                tension_min: -0.1 * robot.t_max,
+                tension_max: 2.0 * robot.t_max,
+                max_gyro: 100.0,
+                max_accel: 1000.0,
+                quaternion_tolerance: 1e-3,
+            },
+            controller: ControllerKind::Kinetostatic,
+            home: (p_min + p_max) * 0.5,
+            // Stability on: the estimator must tell an unstable branch (which no real plate
+            // stays on) from the stable one the plate falls to (`PlateEstimator`).
+            estimate: ForwardOptions::default(),
+        }
+    }
+}
 
 /// What arrived since the previous tick.
 #[derive(Debug, Clone, Copy)]
@@ -207,16 +239,6 @@ pub struct CoreTick {
     /// and the motor offset they make: the drive gets `q_cmd + q_offset`.
     phi_offset: Vector3,
     q_offset: Vector8,
-    /// After a restart: measured motors minus the law's command at the synced pose, taken
-    /// out at `restart_residual_rate` once reset. The drive gets `q_cmd + q_shift()`.
-    q_residual: Vector8,
-    /// The restart latched but the estimate did not allow the sync yet: setpoints disabled.
-    sync_pending: bool,
-    /// The residual is computed after this tick's control step (set by the sync).
-    residual_pending: bool,
-    /// This tick's braking look-ahead allows a clamp episode to end (true when the tick
-    /// did not look ahead: no motion command).
-    lookahead_release: bool,
     tension: TensionSolver,
     active: Active,
     /// Last shaped position inside the workspace, and its capacity margin.
@@ -266,10 +288,6 @@ impl CoreTick {
             control: ControlOutput::at_rest(Vector8::zeros()),
             phi_offset: Vector3::zeros(),
             q_offset: Vector8::zeros(),
-            q_residual: Vector8::zeros(),
-            sync_pending: false,
-            residual_pending: false,
-            lookahead_release: true,
             tension: TensionSolver::new(robot),
             active: Active::Hold,
             last_good: cfg.home,
@@ -334,12 +352,7 @@ impl CoreTick {
     /// The motor coordinates the core commands at rest at home: a drive (or the simulator)
     /// that starts there sees no jump on the first setpoint.
     pub fn home_motor_positions(&self) -> [f64; N_CABLES] {
-        arr8(&(self.control.q_cmd + self.q_shift()))
-    }
-
-    /// What the drive's motor coordinates are offset by from the law's (see the fields).
-    fn q_shift(&self) -> Vector8 {
-        self.q_offset + self.q_residual
+        arr8(&(self.control.q_cmd + self.q_offset))
     }
 
     /// The configuration.
@@ -438,29 +451,18 @@ impl CoreTick {
         // valid feedback ever arrives (core started before the drive) the core waits at
         // rest, disabled, instead of latching a feedback fault nobody could have avoided.
         let waiting = self.feedback.is_none();
-        let (mut decision, transition) = if waiting {
+        let (decision, transition) = if waiting {
             (Decision::Hold, None)
         } else {
             self.safety.tick(now_ns, self.shaper.at_rest(), self.last_margin)
         };
-        if self.sync_pending && decision != Decision::Hold {
-            // Restarted, but not synced to the measured state: brake, command nothing.
-            decision = Decision::Hold;
-        }
-        self.lookahead_release = true;
         match decision {
-            Decision::Follow => {
-                let before = self.shaper;
-                match self.active {
-                    Active::Velocity { v, w } => self.shaper.velocity(&v, &w, dt, &self.cfg.shape),
-                    Active::Target { p } => self.shaper.target(&p, dt, &self.cfg.shape),
-                    Active::Hold => self.shaper.stop(dt, &self.cfg.shape),
-                    Active::Trajectory { index, start_ns, .. } => self.play(now_ns, index, start_ns, dt, out),
-                }
-                if matches!(self.active, Active::Velocity { .. } | Active::Target { .. }) {
-                    self.brake_before_boundary(now_ns, &before, dt, out);
-                }
-            }
+            Decision::Follow => match self.active {
+                Active::Velocity { v, w } => self.shaper.velocity(&v, &w, dt, &self.cfg.shape),
+                Active::Target { p } => self.shaper.target(&p, dt, &self.cfg.shape),
+                Active::Hold => self.shaper.stop(dt, &self.cfg.shape),
+                Active::Trajectory { index, start_ns, .. } => self.play(now_ns, index, start_ns, dt, out),
+            },
             Decision::Stop => {
                 self.abort_trajectory(now_ns, out);
                 self.shaper.stop(dt, &self.cfg.shape)
@@ -476,10 +478,8 @@ impl CoreTick {
         if let Some(t) = transition {
             let kind = match t.to {
                 ModelState::EstopLatched => EventKind::EstopLatched,
-                _ if matches!(
-                    t.from,
-                    ModelState::EstopLatched | ModelState::Fault | ModelState::Restarted
-                ) && t.to == ModelState::Stopped =>
+                _ if matches!(t.from, ModelState::EstopLatched | ModelState::Fault)
+                    && t.to == ModelState::Stopped =>
                 {
                     EventKind::Reset
                 }
@@ -492,9 +492,7 @@ impl CoreTick {
 
         self.keep_in_workspace(now_ns, out);
 
-        // Shutting down and at rest: brake (the process is about to exit).
-        let braking = self.safety.shutting_down() && self.safety.state() != ModelState::Stopping;
-        let enable = decision != Decision::Hold && !braking;
+        let enable = decision != Decision::Hold;
         if decision != Decision::Hold {
             // The shaped rate holds over the tick: its exact rotation.
             self.sphere_target = exp_so3(&(self.shaper.sphere_rate * dt)) * self.sphere_target;
@@ -503,7 +501,7 @@ impl CoreTick {
                 setpoint: self.setpoint(now_ns as f64 * 1e-9),
                 q_measured: self
                     .feedback
-                    .map(|f| Vector8::from_column_slice(&f.motor_positions) - self.q_shift())
+                    .map(|f| Vector8::from_column_slice(&f.motor_positions) - self.q_offset)
                     .unwrap_or_else(Vector8::zeros),
                 // Validated on receipt (finite, unit within the drive limits).
                 sphere_orientation: self
@@ -515,7 +513,6 @@ impl CoreTick {
                 plate_measured: self.estimate.filter(|e| e.converged).map(|e| e.pose),
             };
             self.controller.step(&input, &mut self.control);
-            self.settle_residual(dt);
         }
         let valid_command = self.control.status != CommandStatus::Invalid;
 
@@ -530,7 +527,7 @@ impl CoreTick {
             0
         };
         sp.reserved = 0;
-        sp.motor_positions = arr8(&(self.control.q_cmd + self.q_shift()));
+        sp.motor_positions = arr8(&(self.control.q_cmd + self.q_offset));
         sp.motor_rates = if sp.flags != 0 {
             arr8(&self.control.q_dot_ff)
         } else {

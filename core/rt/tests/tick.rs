@@ -188,12 +188,6 @@ fn the_workspace_clamps_the_setpoint_and_says_so() {
     }
     assert!(clamped, "never reached the workspace boundary");
     assert_eq!(rig.out.telemetry.reason(), Ok(Reason::WorkspaceClamp));
-    // The clamp is seen one braking distance ahead: the setpoint brakes into the boundary
-    // (within a_max, `tick_lifecycle.rs`) and rests there.
-    for _ in 0..1000 {
-        rig.velocity([0.0, 0.0, -0.5]);
-        assert!(!has_event(&rig, EventKind::SafetyChanged, Reason::WorkspaceClamp));
-    }
     let z = rig.out.telemetry.commanded_position[2];
     for _ in 0..200 {
         rig.velocity([0.0, 0.0, -0.5]);

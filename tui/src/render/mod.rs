@@ -189,7 +189,7 @@ pub(crate) fn safety_color(s: SafetyState) -> Color {
     match s {
         SafetyState::Ok => Color::Green,
         SafetyState::Stopping | SafetyState::Stopped => Color::Yellow,
-        SafetyState::EstopLatched | SafetyState::Fault | SafetyState::Restarted => Color::Red,
+        SafetyState::EstopLatched | SafetyState::Fault => Color::Red,
     }
 }
 

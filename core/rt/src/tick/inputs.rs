@@ -1,5 +1,5 @@
 //! The input half of a tick (split from `tick.rs` for size): taking feedback and commands,
-//! trajectory playback, re-sync after a drive restart.
+//! trajectory playback, re-sync after a restart, and the workspace clamp.
 
 use super::*;
 
@@ -36,7 +36,6 @@ impl CoreTick {
         }
         self.feedback_fault = 0;
         self.safety.feedback(now_ns);
-        let first = self.feedback.is_none();
         self.feedback = Some(*fb);
 
         let q = Vector8::from_column_slice(&fb.motor_positions);
@@ -57,13 +56,6 @@ impl CoreTick {
             Some(e) if e.converged => Some(theta_e(&e.pose.r)),
             _ => None,
         };
-        if first && self.drive_was_running(fb) {
-            self.safety.restarted();
-            self.sync_pending = true;
-        }
-        if self.sync_pending {
-            self.sync_to_measured(fb);
-        }
     }
 
     pub(super) fn take_command(&mut self, now_ns: u64, cmd: &OperatorCommand, out: &mut TickOutputs) {
@@ -93,12 +85,6 @@ impl CoreTick {
                 self.active = Active::Hold;
             }
             CommandMode::Reset => {
-                if self.sync_pending {
-                    // Restarted and still not synced to the measured state: a reset would
-                    // command a pose the core does not know the robot is at.
-                    reject(self, out, &Rejection::new("mode", Reason::CoreRestarted));
-                    return;
-                }
                 let faulted = self.safety.state() == ModelState::Fault;
                 if self.safety.reset(now_ns).is_err() {
                     reject(self, out, &Rejection::new("mode", Reason::FeedbackLost));
@@ -246,7 +232,33 @@ impl CoreTick {
         self.phi_offset = phi - self.control.phi;
         let zero = Vector8::zeros();
         self.q_offset = self.robot.motor_coordinates_from_lengths(&zero, &self.phi_offset);
-        // The drive restarted where the law commands: nothing left to take out.
-        self.q_residual = Vector8::zeros();
+    }
+
+    /// Step 5: the shaped position stays in the static workspace with the margin.
+    pub(super) fn keep_in_workspace(&mut self, now_ns: u64, out: &mut TickOutputs) {
+        let p = self.shaper.position;
+        if p == self.last_good {
+            return;
+        }
+        match self.margin_at(&p) {
+            Some(m) if m >= self.cfg.safety.min_margin => {
+                self.last_good = p;
+                self.last_margin = m;
+                // Hysteresis: a setpoint creeping along the boundary stays "clamped" (one
+                // event per episode, not one per tick).
+                if m >= self.cfg.safety.min_margin + CLAMP_HYSTERESIS_N {
+                    self.clamped = false;
+                }
+            }
+            _ => {
+                self.shaper.position = self.last_good;
+                self.shaper.velocity = Vector3::zeros();
+                if !self.clamped {
+                    self.clamped = true;
+                    let e = Event::new(EventKind::SafetyChanged, Reason::WorkspaceClamp, 0, now_ns);
+                    self.push_event(out, e);
+                }
+            }
+        }
     }
 }
