@@ -126,6 +126,9 @@ code_enum! {
         EstopLatched = 4, "estop_latched";
         /// A fault (lost feedback, drive fault, internal error); only `Reset` leaves it.
         Fault = 5, "fault";
+        /// The core (re)started and holds where the winches are; only `Reset` by an
+        /// operator leaves it, so a restart never resumes a motion on its own.
+        Restarted = 6, "restarted";
     }
 }
 
@@ -178,6 +181,19 @@ code_enum! {
         OperatorRequest = 21, "operator_request";
         /// A bug or an unexpected model error; see the core's log.
         InternalError = 22, "internal_error";
+        /// The core started (or restarted) and holds where the winches are.
+        CoreRestarted = 23, "core_restarted";
+        /// The process was asked to stop (SIGINT, SIGTERM, its parent died): the robot
+        /// was braked to rest first.
+        Shutdown = 24, "shutdown";
+        /// A payload could not be decoded (syntax, type, missing or unknown field),
+        /// as opposed to a decoded value outside its limits.
+        InvalidPayload = 25, "invalid_payload";
+        /// The bridge saw no telemetry from the core within its timeout.
+        CoreLost = 26, "core_lost";
+        /// A control request or command did not come from the session that holds control
+        /// (missing or wrong control token, no liveliness token).
+        NotTheHolderSession = 27, "not_the_holder_session";
     }
 }
 
@@ -200,5 +216,9 @@ code_enum! {
         TrajectoryStarted = 7, "trajectory_started";
         /// A trajectory reached its end.
         TrajectoryFinished = 8, "trajectory_finished";
+        /// The bridge lost the core (no telemetry within its timeout).
+        CoreLost = 9, "core_lost";
+        /// The bridge hears the core again after a loss.
+        CoreBack = 10, "core_back";
     }
 }

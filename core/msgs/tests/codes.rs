@@ -73,7 +73,8 @@ fn codes_are_pinned() {
             (2, "stopping"),
             (3, "stopped"),
             (4, "estop_latched"),
-            (5, "fault")
+            (5, "fault"),
+            (6, "restarted")
         ]
     );
     let reasons: Vec<_> = Reason::ALL.iter().map(|r| r.as_str()).collect();
@@ -103,6 +104,11 @@ fn codes_are_pinned() {
             "drive_fault",
             "operator_request",
             "internal_error",
+            "core_restarted",
+            "shutdown",
+            "invalid_payload",
+            "core_lost",
+            "not_the_holder_session",
         ]
     );
     assert!(Reason::ALL.iter().enumerate().all(|(i, r)| r.code() == i as u32));
@@ -118,6 +124,8 @@ fn codes_are_pinned() {
             (6, "control_changed"),
             (7, "trajectory_started"),
             (8, "trajectory_finished"),
+            (9, "core_lost"),
+            (10, "core_back"),
         ]
     );
 }

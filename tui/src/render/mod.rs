@@ -189,6 +189,8 @@ pub(crate) fn safety_color(s: SafetyState) -> Color {
     match s {
         SafetyState::Ok => Color::Green,
         SafetyState::Stopping | SafetyState::Stopped => Color::Yellow,
+        // Holding after a restart: nothing moves until the holder resets.
+        SafetyState::Restarted => Color::Magenta,
         SafetyState::EstopLatched | SafetyState::Fault => Color::Red,
     }
 }

@@ -18,11 +18,22 @@ use crate::state::AppState;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
-/// Current desired, measured (if valid) and true (if a fresh truth exists) per axis.
-fn current(state: &AppState) -> Option<([f64; 3], Option<[f64; 3]>, Option<[f64; 3]>)> {
+/// The rates shown now, per axis.
+struct Current {
+    desired: [f64; 3],
+    /// Absent while the core's estimate is not valid.
+    measured: Option<[f64; 3]>,
+    /// Absent unless a fresh truth sample exists (simulated drive only).
+    truth: Option<[f64; 3]>,
+}
+
+fn current(state: &AppState) -> Option<Current> {
     let t = state.telemetry.as_ref()?;
-    let truth = state.fresh_truth(state.now).map(|x| x.sphere_angular_velocity);
-    Some((t.sphere_rate_desired, t.sphere_rate_measured().copied(), truth))
+    Some(Current {
+        desired: t.sphere_rate_desired,
+        measured: t.sphere_rate_measured().copied(),
+        truth: state.fresh_truth(state.now).map(|x| x.sphere_angular_velocity),
+    })
 }
 
 pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
@@ -41,7 +52,12 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
     let block = panel(Line::from(title));
     let inner = block.inner(area);
     block.render_into(area, buf);
-    let Some((des, meas, truth)) = current(state) else {
+    let Some(Current {
+        desired: des,
+        measured: meas,
+        truth,
+    }) = current(state)
+    else {
         Paragraph::new(Line::styled(
             "waiting for telemetry",
             Style::new().fg(Color::DarkGray),
