@@ -219,6 +219,15 @@ fn estop_latches_nan_is_rejected_and_a_restarted_sim_resumes_after_reset() {
         "e-stop",
         |t| t.safety_state() == Ok(SafetyState::EstopLatched),
     );
+    // A category 1 stop: the setpoint ramps to rest (0.1 m/s at 1 m/s²: 5 mm, 0.1 s),
+    // then holds; keep streaming through the ramp.
+    let _ = t;
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_millis(500) {
+        client.send_command(&next(&moving)).unwrap();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let t = until(&client, || None, "telemetry", |_| true);
     let x_e = t.commanded_position[0];
     for _ in 0..50 {
         client.send_command(&next(&moving)).unwrap();

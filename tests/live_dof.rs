@@ -17,31 +17,13 @@
 
 mod support;
 
-use cdpr_rt::msgs::{ServiceNames, Truth};
+use cdpr_rt::msgs::Truth;
 use cdpr_zenoh::{Client, Role, ZenohOptions};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
+use support::truth::{read_truth, Log};
 use support::{temp_dir, wait_for, Proc};
-
-/// Truth samples with the wall time they were received.
-type Log = Arc<Mutex<Vec<(Instant, Truth)>>>;
-
-fn read_truth(prefix: String, robot: &str, log: Log, stop: Arc<AtomicBool>) -> std::thread::JoinHandle<()> {
-    let names = ServiceNames::new(robot).unwrap();
-    std::thread::spawn(move || {
-        let config = cdpr_rt::ipc::config(Some(&prefix)).unwrap();
-        let node = cdpr_rt::ipc::node("truth-reader", &config).unwrap();
-        let port = cdpr_rt::ipc::TruthPort::open(&node, &names).unwrap();
-        while !stop.load(Ordering::Relaxed) {
-            while let Some(t) = port.receive().unwrap() {
-                t.validate(1e-6).expect("a valid truth sample");
-                log.lock().unwrap().push((Instant::now(), t));
-            }
-            std::thread::sleep(Duration::from_micros(500));
-        }
-    })
-}
 
 /// Mean plate velocity and sphere angular velocity over the samples received in `[from, to]`.
 fn rates(log: &Log, from: Instant, to: Instant) -> ([f64; 3], [f64; 3], usize) {
@@ -142,10 +124,10 @@ fn every_dof_moves_the_real_robot_as_commanded() {
         for i in 0..3 {
             let plate_bound = 0.002;
             let sphere_bound = if plate_cmd { 0.02 } else { 0.05 * 0.5 };
-            if (plate_cmd && i != axis || !plate_cmd) && pv[i].abs() > plate_bound {
+            if (!plate_cmd || i != axis) && pv[i].abs() > plate_bound {
                 failures.push(format!("{name}: plate v[{i}] = {} (bound {plate_bound})", pv[i]));
             }
-            if (!plate_cmd && i != axis || plate_cmd) && sw[i].abs() > sphere_bound {
+            if (plate_cmd || i != axis) && sw[i].abs() > sphere_bound {
                 failures.push(format!(
                     "{name}: sphere w[{i}] = {} (bound {sphere_bound})",
                     sw[i]

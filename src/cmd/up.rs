@@ -116,7 +116,9 @@ impl System {
             args.extend(config.iter().cloned());
             args.extend(["--iceoryx-prefix".into(), prefix.to_string()]);
             let log = std::fs::File::create(sys.log_dir.join(format!("{name}.log")))?;
-            let child = Command::new(&exe)
+            let mut cmd = Command::new(&exe);
+            stop_with_parent(&mut cmd);
+            let child = cmd
                 .args(&args)
                 .stdin(Stdio::null())
                 .stdout(log.try_clone()?)
@@ -175,6 +177,49 @@ impl System {
         terminate(&mut rest, grace);
         terminate(&mut rec, grace);
     }
+}
+
+/// Makes the child receive SIGTERM when this process dies, however it dies (SIGKILL
+/// included): it then stops as on Ctrl-C, the core bringing the robot to rest and braking,
+/// instead of running on under init (issue 17, item 9). Linux `PR_SET_PDEATHSIG`; the
+/// signal is tied to the thread that spawned, which is this process's main thread.
+fn stop_with_parent(cmd: &mut Command) {
+    use std::os::unix::process::CommandExt;
+    // SAFETY: getpid(2) is async-signal-safe.
+    let parent = unsafe { libc::getpid() };
+    // SAFETY: the closure runs in the forked child before exec and calls only
+    // async-signal-safe functions (prctl, getppid, raise), allocating nothing.
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong, 0, 0, 0) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            // The parent may have died between fork and prctl: then no signal would come.
+            if libc::getppid() != parent {
+                libc::raise(libc::SIGTERM);
+            }
+            Ok(())
+        });
+    }
+}
+
+/// Refuses to start beside a live system of the same robot on the same iceoryx2 prefix:
+/// its core would fight ours over the drive, and our TUI would show its telemetry.
+fn refuse_beside_live_system(robot: &str, names: &cdpr_rt::msgs::ServiceNames, prefix: &str) -> Result<()> {
+    let config = cdpr_rt::ipc::config(Some(prefix))?;
+    for role in [cdpr_rt::run::CORE_NODE, cdpr_rt::run::DRIVE_NODE] {
+        let name = cdpr_rt::run::node_name(role, names);
+        let n = cdpr_rt::ipc::live_nodes(&name, &config)?;
+        if n > 0 {
+            bail!(
+                "a cdpr system for robot `{robot}` is already running on iceoryx2 prefix `{prefix}` \
+                 ({n} live `{name}` node{}); stop it first, or start this one with another \
+                 --iceoryx-prefix",
+                if n == 1 { "" } else { "s" }
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Stops `procs` (and reaps them: each pid is signalled only while it is still our child).
@@ -295,6 +340,7 @@ pub fn run(a: UpArgs) -> Result<()> {
         ctrlc::set_handler(move || s.store(true, Ordering::SeqCst))
             .context("installing the Ctrl-C handler")?;
     }
+    refuse_beside_live_system(&robot.name, &names, &prefix)?;
     let mut sys = System::spawn(&a, &prefix)?;
     // With a Zenoh config of its own the bridge listens where that file says; cdpr's
     // default endpoint is the best guess for reaching it from here.

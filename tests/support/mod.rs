@@ -162,3 +162,5 @@ pub fn channel<'a>(info: &'a serde_json::Value, robot: &str, stream: &str) -> &'
         .find(|c| c["topic"] == topic.as_str())
         .unwrap_or_else(|| panic!("no channel {topic} in {info:#}"))
 }
+
+pub mod truth;

@@ -83,6 +83,18 @@ pub struct TickPlan {
     pub feedback: Option<DriveFeedback>,
     pub setpoint: Option<DriveSetpoint>,
     pub telemetry: Option<Telemetry>,
+    /// The core's shutdown at this tick (its `shutdown` events), if any.
+    pub shutdown: Option<ShutdownStep>,
+}
+
+/// Where a recorded core stopped: the tick that began its controlled stop (the first
+/// `safety_changed` event with reason `shutdown`) and its final brake output (the second).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShutdownStep {
+    /// [`CoreTick::begin_shutdown`] before this tick.
+    Begin,
+    /// [`CoreTick::brake`] instead of a step.
+    Brake,
 }
 
 /// How well the inputs could be reconstructed.
@@ -133,6 +145,7 @@ pub fn plan(r: &Recorded) -> (Vec<TickPlan>, PlanReport) {
             feedback: None,
             setpoint: None,
             telemetry: None,
+            shutdown: None,
         });
     };
     for (log, t) in &tel {
@@ -184,6 +197,14 @@ pub fn plan(r: &Recorded) -> (Vec<TickPlan>, PlanReport) {
                 accepted.entry(key).or_insert(i);
             }
             prev = Some(key);
+        }
+    }
+    let shutdowns = r.events.iter().filter(|(_, e)| {
+        e.kind == EventKind::SafetyChanged.code() && e.reason == cdpr_msgs::Reason::Shutdown.code()
+    });
+    for ((_, e), step) in shutdowns.zip([ShutdownStep::Begin, ShutdownStep::Brake]) {
+        if let Some(&i) = index_of_now.get(&e.timestamp_ns) {
+            plans[i].shutdown = Some(step);
         }
     }
     let mut rejected: HashMap<([u8; 16], u32), Vec<usize>> = HashMap::new();
@@ -360,7 +381,14 @@ pub fn replay(
             feedback: feedback.as_ref(),
             last_compute_ns: 0,
         };
-        tick.step(p.now_ns, &inputs, &mut out);
+        match p.shutdown {
+            Some(ShutdownStep::Brake) => tick.brake(p.now_ns, &mut out),
+            Some(ShutdownStep::Begin) => {
+                tick.begin_shutdown();
+                tick.step(p.now_ns, &inputs, &mut out);
+            }
+            None => tick.step(p.now_ns, &inputs, &mut out),
+        }
         rep.ticks_run += 1;
         rep.events_replayed += out.events().len();
         match (&p.setpoint, out.publish_setpoint) {

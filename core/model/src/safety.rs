@@ -8,8 +8,13 @@
 //!   deceleration limit, then stopped; a fresh command resumes motion (not a fault);
 //! - **drive feedback lost**: no feedback for `feedback_timeout` → fault: no new setpoints
 //!   until feedback returns *and* an explicit reset;
-//! - **e-stop**: latched; only an explicit reset clears it (and only while feedback is fresh);
-//! - **tension bound about to be violated** (capacity margin below `min_margin`) → stop.
+//! - **e-stop**: latched; only an explicit reset clears it (and only while feedback is fresh).
+//!   A category 1 stop: the setpoint decelerates at the limits, then the drive brakes;
+//! - **tension bound about to be violated** (capacity margin below `min_margin`) → stop;
+//! - **restart** (issue 17): a core that starts against a drive that is already somewhere
+//!   else than its home, or moving, latches [`SafetyState::Restarted`] and holds there;
+//!   like an e-stop only an explicit reset clears it, so a restarted core never resumes a
+//!   motion on its own (IEC 60204-1 §7.5: no automatic restart after an interruption).
 
 /// Where the robot stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -24,6 +29,9 @@ pub enum SafetyState {
     EstopLatched,
     /// Drive feedback lost: hold, needs feedback back and a reset.
     Fault,
+    /// The core (re)started against a drive that was running: hold where the winches are,
+    /// only a reset clears it.
+    Restarted,
 }
 
 /// Why the state is what it is.
@@ -36,6 +44,8 @@ pub enum SafetyReason {
     TensionBound,
     /// An operator asked to stop (hold command).
     Requested,
+    /// The core started against a running drive.
+    Restarted,
 }
 
 /// What the loop must do this tick.
@@ -146,17 +156,28 @@ impl Safety {
         self.last_feedback_ns = Some(now);
     }
 
+    /// The core found the drive running when it started: latch [`SafetyState::Restarted`].
+    pub fn restarted(&mut self) {
+        if self.state != SafetyState::EstopLatched {
+            self.go(SafetyState::Restarted, SafetyReason::Restarted);
+        }
+    }
+
     /// E-stop: always obeyed, latched.
     pub fn estop(&mut self) {
         self.go(SafetyState::EstopLatched, SafetyReason::Estop);
     }
 
-    /// Explicit reset: clears an e-stop or a feedback fault when feedback is fresh.
+    /// Explicit reset: clears an e-stop, a feedback fault or a restart latch when feedback
+    /// is fresh.
     pub fn reset(&mut self, now: u64) -> Result<(), ResetRefused> {
         if !self.feedback_fresh(now) {
             return Err(ResetRefused::FeedbackMissing);
         }
-        if matches!(self.state, SafetyState::EstopLatched | SafetyState::Fault) {
+        if matches!(
+            self.state,
+            SafetyState::EstopLatched | SafetyState::Fault | SafetyState::Restarted
+        ) {
             self.go(SafetyState::Stopped, SafetyReason::None);
         }
         Ok(())
@@ -196,7 +217,11 @@ impl Safety {
         let decision = match self.state {
             SafetyState::Ok => Decision::Follow,
             SafetyState::Stopping | SafetyState::Stopped => Decision::Stop,
-            SafetyState::EstopLatched | SafetyState::Fault => Decision::Hold,
+            // A category 1 stop (IEC 60204-1 §9.2.2): decelerate at the limits with the
+            // drive enabled, and brake once at rest. Braking the winches at speed would
+            // leave the plate swinging on its cables.
+            SafetyState::EstopLatched if !at_rest => Decision::Stop,
+            SafetyState::EstopLatched | SafetyState::Fault | SafetyState::Restarted => Decision::Hold,
         };
         (decision, self.pending.take())
     }
@@ -257,9 +282,11 @@ mod tests {
     fn estop_latches_until_reset() {
         let mut s = running();
         s.estop();
+        // Decelerate while moving (category 1), then hold (brake).
         let (d, t) = s.tick(MS, false, 10.0);
-        assert_eq!(d, Decision::Hold);
+        assert_eq!(d, Decision::Stop);
         assert_eq!(t.unwrap().reason, SafetyReason::Estop);
+        assert_eq!(s.tick(MS, true, 10.0).0, Decision::Hold);
         // Commands do not clear it.
         s.command(2 * MS);
         s.feedback(2 * MS);
@@ -297,6 +324,28 @@ mod tests {
         assert_eq!(t.unwrap().reason, SafetyReason::TensionBound);
         let mut s = running();
         assert_eq!(s.tick(0, false, f64::NAN).0, Decision::Stop);
+    }
+
+    #[test]
+    fn a_restart_latches_until_reset_and_commands_do_not_clear_it() {
+        let mut s = Safety::new(SafetyConfig::default());
+        s.feedback(0);
+        s.restarted();
+        let (d, t) = s.tick(0, true, 10.0);
+        assert_eq!(d, Decision::Hold);
+        assert_eq!(t.unwrap().to, SafetyState::Restarted);
+        s.command(MS);
+        s.feedback(MS);
+        assert_eq!(s.tick(MS, true, 10.0).0, Decision::Hold);
+        s.reset(2 * MS).unwrap();
+        assert_eq!(s.state(), SafetyState::Stopped);
+        s.command(3 * MS);
+        s.feedback(3 * MS);
+        assert_eq!(s.tick(3 * MS, true, 10.0).0, Decision::Follow);
+        // An e-stop is never downgraded to a restart.
+        s.estop();
+        s.restarted();
+        assert_eq!(s.state(), SafetyState::EstopLatched);
     }
 
     #[test]

@@ -95,8 +95,11 @@ impl Truth {
     pub const FELL: u32 = 1 << 1;
     /// Flag of omni-wheel 1 slipping; wheel k+1 is `SLIP_1 << k`.
     pub const SLIP_1: u32 = 1 << 2;
+    /// Flag: the drive is braking, not following setpoints (`ENABLE` clear, or no setpoint
+    /// within the drive's timeout): what the drive really did after a fault.
+    pub const BRAKED: u32 = 1 << 5;
     /// Every flag v1 defines.
-    pub const KNOWN_FLAGS: u32 = Self::SLACK | Self::FELL | (0b111 * Self::SLIP_1);
+    pub const KNOWN_FLAGS: u32 = Self::SLACK | Self::FELL | (0b111 * Self::SLIP_1) | Self::BRAKED;
 
     /// Whether `flag` is set.
     pub fn has(&self, flag: u32) -> bool {

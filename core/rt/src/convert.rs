@@ -11,6 +11,7 @@ pub(crate) fn state_code(s: ModelState) -> SafetyState {
         ModelState::Stopped => SafetyState::Stopped,
         ModelState::EstopLatched => SafetyState::EstopLatched,
         ModelState::Fault => SafetyState::Fault,
+        ModelState::Restarted => SafetyState::Restarted,
     }
 }
 
@@ -22,6 +23,7 @@ pub(crate) fn reason_code(r: SafetyReason) -> Reason {
         SafetyReason::Estop => Reason::Estop,
         SafetyReason::TensionBound => Reason::TensionBound,
         SafetyReason::Requested => Reason::OperatorRequest,
+        SafetyReason::Restarted => Reason::CoreRestarted,
     }
 }
 

@@ -3,7 +3,8 @@
 //! A drive (the simulator here, or real winch electronics) implements the two drive
 //! services (`ipc::DrivePorts`): it follows the newest [`DriveSetpoint`] while its
 //! `ENABLE` flag is set, holds (brakes) where it is when the flag is clear or when no
-//! setpoint arrives, and publishes a [`DriveFeedback`] every cycle with its measured motor
+//! setpoint has arrived for [`SETPOINT_TIMEOUT_NS`] (the core died or hung: the drive must
+//! not keep following the last rates), and publishes a [`DriveFeedback`] every cycle with its measured motor
 //! positions and rates (and whatever sensors it has, behind the `valid` bits). The core
 //! never knows which drive it talks to.
 
@@ -18,6 +19,11 @@ use cdpr_model::rotation::theta_e;
 use cdpr_model::sim::PlantOutput;
 
 use crate::tick::quaternion_of;
+
+/// A drive that received no setpoint for this long (ns) brakes, as if `ENABLE` were clear,
+/// until the next enabled setpoint. ASSUMPTION: 20 core ticks at 1 kHz; long beside the
+/// core's jitter (tens of µs), short beside the plate's motion (2 mm at 0.1 m/s).
+pub const SETPOINT_TIMEOUT_NS: u64 = 20_000_000;
 
 /// One drive cycle: consume the newest setpoint (if one arrived), advance by `dt`, and write
 /// the feedback. Implementations must not allocate in `step`.
@@ -39,6 +45,8 @@ pub struct SimDrive {
     q_cmd: Vector8,
     v_ff: Vector8,
     enabled: bool,
+    /// When the last setpoint arrived (drive clock, ns).
+    last_setpoint_ns: Option<u64>,
     last_setpoint: u32,
     sequence: u32,
     truth: Truth,
@@ -97,6 +105,7 @@ impl SimDrive {
             q_cmd: out.q_cmd,
             v_ff: Vector8::zeros(),
             enabled: false,
+            last_setpoint_ns: None,
             last_setpoint: 0,
             sequence: 0,
             truth: Truth::default(),
@@ -122,11 +131,17 @@ impl Drive for SimDrive {
     fn step(&mut self, now_ns: u64, dt: f64, setpoint: Option<&DriveSetpoint>, fb: &mut DriveFeedback) {
         if let Some(sp) = setpoint {
             self.last_setpoint = sp.sequence;
+            self.last_setpoint_ns = Some(now_ns);
             self.enabled = sp.enabled();
             if self.enabled {
                 self.q_cmd = Vector8::from_column_slice(&sp.motor_positions);
                 self.v_ff = Vector8::from_column_slice(&sp.motor_rates);
             }
+        } else if self.last_setpoint_ns.is_some_and(|t| {
+            // Five of this drive's cycles at least, for a core run slower than 250 Hz.
+            now_ns.saturating_sub(t) > SETPOINT_TIMEOUT_NS.max((5.0 * dt * 1e9) as u64)
+        }) {
+            self.enabled = false;
         }
         if !self.enabled {
             // Brake: hold where the winches are.
@@ -168,6 +183,7 @@ impl SimDrive {
         t.flags = 0;
         t.set(Truth::SLACK, report.slack.iter().any(|s| *s));
         t.set(Truth::FELL, report.status == cdpr_model::sim::PlateStatus::Fell);
+        t.set(Truth::BRAKED, !self.enabled);
         for (k, slipping) in sphere.slipping.iter().enumerate() {
             t.set(Truth::SLIP_1 << k, *slipping);
         }

@@ -91,6 +91,8 @@ pub enum IpcError {
     Send(SendError),
     #[error("receive failed: {0:?}")]
     Receive(ReceiveError),
+    #[error("cannot list the iceoryx2 nodes: {0:?}")]
+    List(iceoryx2::node::NodeListFailure),
 }
 
 /// The iceoryx2 config of every cdpr node: `Config::default()` with `global.prefix` =
@@ -116,6 +118,25 @@ pub fn node(name: &str, config: &Config) -> Result<Node<ipc::Service>, IpcError>
     let cleaned = node.try_cleanup_dead_nodes();
     tracing::debug!(?cleaned, "cleaned dead iceoryx2 nodes");
     Ok(node)
+}
+
+/// How many *live* nodes named `name` exist on `config` (dead ones, of a killed process,
+/// do not count). `cdpr up` asks before it starts, so that it never runs a second system
+/// of the same robot beside a live one on the same prefix.
+pub fn live_nodes(name: &str, config: &Config) -> Result<usize, IpcError> {
+    use iceoryx2::node::{NodeState, NodeView};
+    use iceoryx2::prelude::CallbackProgression;
+    let mut n = 0;
+    Node::<ipc::Service>::list(config, |state| {
+        if let NodeState::Alive(view) = &state {
+            if view.details().as_ref().is_some_and(|d| d.name().as_str() == name) {
+                n += 1;
+            }
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(IpcError::List)?;
+    Ok(n)
 }
 
 /// Sleeps one cycle on `node`; `false` once SIGINT or SIGTERM was received.

@@ -52,6 +52,17 @@ impl CoreCycle {
         }
     }
 
+    /// The cycle's clock now (ns since `t0`).
+    pub fn now_ns(&self) -> u64 {
+        self.t0.elapsed().as_nanos() as u64
+    }
+
+    /// Publishes the brake of a stopping core ([`CoreTick::brake`]).
+    pub fn brake(&mut self, tick: &mut CoreTick, ports: &CorePorts) -> Result<(), IpcError> {
+        tick.brake(self.now_ns(), &mut self.out);
+        ports.publish(&self.out)
+    }
+
     /// One tick; returns its outputs (as published) and its compute time (ns).
     pub fn run(&mut self, tick: &mut CoreTick, ports: &CorePorts) -> Result<(&TickOutputs, u64), IpcError> {
         let start = Instant::now();
@@ -90,7 +101,7 @@ pub fn run_core_with(
     rt: Option<&RtRequest>,
 ) -> Result<u64, IpcError> {
     let cfg = *tick.config();
-    let node = node("cdpr-core", config)?;
+    let node = node(&node_name(CORE_NODE, names), config)?;
     let ports = CorePorts::open(&node, names)?;
     if let Some(req) = rt {
         crate::rt::apply(req);
@@ -108,9 +119,35 @@ pub fn run_core_with(
             break;
         }
     }
-    tracing::info!(ticks, "core stopped");
+    // A category 1 stop: decelerate at the limits, then brake. iceoryx2 has reported the
+    // signal already, so the remaining ticks are paced by sleeping.
+    tracing::info!("stop requested: bringing the robot to rest");
+    let t_stop = Instant::now();
+    tick.begin_shutdown();
+    while !tick.at_rest() && t_stop.elapsed().as_secs_f64() < crate::tick::SHUTDOWN_STOP_MAX_S {
+        cycle.run(&mut tick, &ports)?;
+        ticks += 1;
+        std::thread::sleep(period);
+    }
+    cycle.brake(&mut tick, &ports)?;
+    tracing::info!(
+        ticks,
+        stop_s = t_stop.elapsed().as_secs_f64(),
+        "core stopped: robot at rest, brake applied"
+    );
     Ok(ticks)
 }
+
+/// The iceoryx2 node name of a process role for a robot (`cdpr-core:<robot>`), so that
+/// `cdpr up` can tell whether a system of the same robot already runs on a prefix.
+pub fn node_name(role: &str, names: &ServiceNames) -> String {
+    format!("{role}:{}", names.robot())
+}
+
+/// Node role of `cdpr core`.
+pub const CORE_NODE: &str = "cdpr-core";
+/// Node role of a drive (`cdpr sim`).
+pub const DRIVE_NODE: &str = "cdpr-drive";
 
 /// Runs a drive at `rate_hz` until SIGINT/SIGTERM. Returns the number of cycles run.
 pub fn run_drive(
@@ -119,7 +156,7 @@ pub fn run_drive(
     names: &ServiceNames,
     config: &Config,
 ) -> Result<u64, IpcError> {
-    let node = node("cdpr-drive", config)?;
+    let node = node(&node_name(DRIVE_NODE, names), config)?;
     let ports = DrivePorts::open(&node, names, drive.truth().is_some())?;
     let mut setpoint: Option<DriveSetpoint> = None;
     let mut feedback = DriveFeedback::default();

@@ -69,9 +69,13 @@ use cdpr_model::tension::{Method, Mode, TensionSolver};
 use cdpr_model::trajectory::{Setpoint, Trajectory};
 use cdpr_model::{Matrix3, Pose, Robot, Vector3, Vector8, N_CABLES, N_LOOPS};
 mod inputs;
+mod lifecycle;
 mod stats;
 mod telemetry;
 
+pub use lifecycle::{
+    BUMPLESS_RATE_M_S, RESTART_POSITION_TOLERANCE_M, RESTART_RATE_TOLERANCE_M_S, SHUTDOWN_STOP_MAX_S,
+};
 use stats::LoopStats;
 pub use stats::STATS_WINDOW;
 
@@ -239,12 +243,19 @@ pub struct CoreTick {
     /// and the motor offset they make: the drive gets `q_cmd + q_offset`.
     phi_offset: Vector3,
     q_offset: Vector8,
+    /// Bumpless-transfer offset after the reset of a restart (`lifecycle`), decaying to 0.
+    bumpless: Vector8,
+    /// A shutdown was requested, and has started: only e-stops are taken (`lifecycle`).
+    shutdown_requested: bool,
+    shutting_down: bool,
     tension: TensionSolver,
     active: Active,
     /// Last shaped position inside the workspace, and its capacity margin.
     last_good: Vector3,
     last_margin: f64,
     clamped: bool,
+    /// Braking before the workspace boundary (look-ahead, `brake_before_boundary`).
+    braking: bool,
     /// Last accepted command: source and sequence (stale check) and sequence for telemetry.
     last_source: [u8; SOURCE_ID_LEN],
     last_sequence: Option<u32>,
@@ -288,11 +299,15 @@ impl CoreTick {
             control: ControlOutput::at_rest(Vector8::zeros()),
             phi_offset: Vector3::zeros(),
             q_offset: Vector8::zeros(),
+            bumpless: Vector8::zeros(),
+            shutdown_requested: false,
+            shutting_down: false,
             tension: TensionSolver::new(robot),
             active: Active::Hold,
             last_good: cfg.home,
             last_margin: f64::NAN,
             clamped: false,
+            braking: false,
             last_source: [0; SOURCE_ID_LEN],
             last_sequence: None,
             control_source: [0; SOURCE_ID_LEN],
@@ -441,6 +456,7 @@ impl CoreTick {
         }
         self.stats.push(period_ns, inputs.last_compute_ns);
         self.trajectory_sp = None;
+        self.start_shutdown(now_ns, out);
 
         self.take_feedback(now_ns, inputs.feedback, out);
         for cmd in inputs.commands {
@@ -457,12 +473,18 @@ impl CoreTick {
             self.safety.tick(now_ns, self.shaper.at_rest(), self.last_margin)
         };
         match decision {
-            Decision::Follow => match self.active {
-                Active::Velocity { v, w } => self.shaper.velocity(&v, &w, dt, &self.cfg.shape),
-                Active::Target { p } => self.shaper.target(&p, dt, &self.cfg.shape),
-                Active::Hold => self.shaper.stop(dt, &self.cfg.shape),
-                Active::Trajectory { index, start_ns, .. } => self.play(now_ns, index, start_ns, dt, out),
-            },
+            Decision::Follow => {
+                let before = self.shaper;
+                match self.active {
+                    Active::Velocity { v, w } => self.shaper.velocity(&v, &w, dt, &self.cfg.shape),
+                    Active::Target { p } => self.shaper.target(&p, dt, &self.cfg.shape),
+                    Active::Hold => self.shaper.stop(dt, &self.cfg.shape),
+                    Active::Trajectory { index, start_ns, .. } => self.play(now_ns, index, start_ns, dt, out),
+                }
+                if matches!(self.active, Active::Velocity { .. } | Active::Target { .. }) {
+                    self.brake_before_boundary(&before, now_ns, dt, out);
+                }
+            }
             Decision::Stop => {
                 self.abort_trajectory(now_ns, out);
                 self.shaper.stop(dt, &self.cfg.shape)
@@ -478,8 +500,10 @@ impl CoreTick {
         if let Some(t) = transition {
             let kind = match t.to {
                 ModelState::EstopLatched => EventKind::EstopLatched,
-                _ if matches!(t.from, ModelState::EstopLatched | ModelState::Fault)
-                    && t.to == ModelState::Stopped =>
+                _ if matches!(
+                    t.from,
+                    ModelState::EstopLatched | ModelState::Fault | ModelState::Restarted
+                ) && t.to == ModelState::Stopped =>
                 {
                     EventKind::Reset
                 }
@@ -501,7 +525,7 @@ impl CoreTick {
                 setpoint: self.setpoint(now_ns as f64 * 1e-9),
                 q_measured: self
                     .feedback
-                    .map(|f| Vector8::from_column_slice(&f.motor_positions) - self.q_offset)
+                    .map(|f| Vector8::from_column_slice(&f.motor_positions) - self.q_offset - self.bumpless)
                     .unwrap_or_else(Vector8::zeros),
                 // Validated on receipt (finite, unit within the drive limits).
                 sphere_orientation: self
@@ -513,6 +537,7 @@ impl CoreTick {
                 plate_measured: self.estimate.filter(|e| e.converged).map(|e| e.pose),
             };
             self.controller.step(&input, &mut self.control);
+            self.decay_bumpless(dt);
         }
         let valid_command = self.control.status != CommandStatus::Invalid;
 
@@ -527,7 +552,7 @@ impl CoreTick {
             0
         };
         sp.reserved = 0;
-        sp.motor_positions = arr8(&(self.control.q_cmd + self.q_offset));
+        sp.motor_positions = arr8(&self.motor_setpoint());
         sp.motor_rates = if sp.flags != 0 {
             arr8(&self.control.q_dot_ff)
         } else {

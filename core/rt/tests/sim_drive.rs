@@ -117,3 +117,53 @@ fn the_task_law_drives_the_sphere_centre_and_orientation_in_the_core() {
     );
     assert!(c_kin > 2.0 * c_task, "kinetostatic {c_kin} m vs task {c_task} m");
 }
+
+#[test]
+fn a_drive_without_setpoints_brakes_after_the_timeout() {
+    // The core dies while the plate moves: the last setpoint carried feedforward rates that
+    // the drive must not keep following.
+    let robot = support::robot();
+    let mut cfg = TickConfig::for_robot(&robot, 1000.0);
+    cfg.home = cdpr_model::Vector3::new(2.0, 1.75, 1.6);
+    let mut tick = CoreTick::new(&robot, cfg);
+    let mut sim = SimDrive::new(&robot, cfg.home, cfg.controller).unwrap();
+    let mut fb = DriveFeedback::default();
+    let mut out = TickOutputs::default();
+    sim.step(0, 1e-3, None, &mut fb);
+    let mut now = 0;
+    for k in 1..=500u32 {
+        now = u64::from(k) * support::MS;
+        let c = OperatorCommand::new("t", k, now)
+            .unwrap()
+            .velocity([0.1, 0.0, 0.0], [0.0; 3], [0.0; 3]);
+        let inputs = TickInputs {
+            commands: &[c],
+            feedback: Some(&fb),
+            last_compute_ns: 0,
+        };
+        tick.step(now, &inputs, &mut out);
+        sim.step(now, 1e-3, out.publish_setpoint.then_some(&out.setpoint), &mut fb);
+    }
+    assert!(out.setpoint.enabled());
+    // No more setpoints: after the timeout the winches hold still.
+    let timeout_ms = cdpr_rt::drive::SETPOINT_TIMEOUT_NS / support::MS;
+    for _ in 0..timeout_ms + 100 {
+        now += support::MS;
+        sim.step(now, 1e-3, None, &mut fb);
+    }
+    let q1 = fb.motor_positions;
+    for _ in 0..200 {
+        now += support::MS;
+        sim.step(now, 1e-3, None, &mut fb);
+    }
+    let moved = (0..8)
+        .map(|i| (fb.motor_positions[i] - q1[i]).abs())
+        .fold(0.0, f64::max);
+    // Encoder quantisation and servo noise only.
+    assert!(moved < 1e-3, "the winches moved {moved} m without setpoints");
+    assert!(
+        fb.motor_rates.iter().all(|r| r.abs() < 1e-2),
+        "{:?}",
+        fb.motor_rates
+    );
+}

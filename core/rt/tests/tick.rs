@@ -85,7 +85,21 @@ fn estop_latches_until_reset() {
     rig.step(&[c]);
     assert_eq!(state(&rig), SafetyState::EstopLatched);
     assert!(has_event(&rig, EventKind::EstopLatched, Reason::Estop));
-    assert!(!rig.out.setpoint.enabled());
+    // A category 1 stop: decelerate at a_max (0.1 m/s: 100 ticks), then brake.
+    let mut ramp = 0;
+    let mut x_prev = x(&rig);
+    while rig.out.setpoint.enabled() {
+        rig.velocity([0.1, 0.0, 0.0]);
+        assert_eq!(state(&rig), SafetyState::EstopLatched);
+        assert!(x(&rig) >= x_prev, "the ramp never reverses");
+        x_prev = x(&rig);
+        ramp += 1;
+        assert!(ramp <= 110, "still enabled {ramp} ticks after the e-stop");
+    }
+    assert!(
+        ramp >= 90,
+        "braked after {ramp} ticks, not at the end of the ramp"
+    );
     assert!(
         rig.out.publish_setpoint,
         "the disabled setpoint reaches the drive"
@@ -177,10 +191,22 @@ fn feedback_loss_stops_setpoints_until_feedback_and_reset() {
 
 #[test]
 fn the_workspace_clamps_the_setpoint_and_says_so() {
+    // Issue 17, item 6: the setpoint decelerates into the boundary within a_max (the old
+    // code stopped it dead there: 11–45 m/s² measured, 250 m/s² here at 0.25 m/s).
     let mut rig = Rig::new();
+    let a_max = rig.tick.config().shape.a_max;
+    let dt = 1e-3;
+    rig.step(&[]);
+    let mut z = [rig.out.telemetry.commanded_position[2]; 3];
+    let mut accel_max = 0.0f64;
+    let mut track = |rig: &Rig| {
+        z = [z[1], z[2], rig.out.telemetry.commanded_position[2]];
+        accel_max = accel_max.max(((z[2] - 2.0 * z[1] + z[0]) / (dt * dt)).abs());
+    };
     let mut clamped = false;
     for _ in 0..20_000 {
         rig.velocity([0.0, 0.0, -0.5]);
+        track(&rig);
         if has_event(&rig, EventKind::SafetyChanged, Reason::WorkspaceClamp) {
             clamped = true;
             break;
@@ -188,19 +214,33 @@ fn the_workspace_clamps_the_setpoint_and_says_so() {
     }
     assert!(clamped, "never reached the workspace boundary");
     assert_eq!(rig.out.telemetry.reason(), Ok(Reason::WorkspaceClamp));
-    let z = rig.out.telemetry.commanded_position[2];
+    // Braking, then approaching the boundary ever slower (the stop point stays inside):
+    // give it 3 s to get there.
+    for _ in 0..3000 {
+        rig.velocity([0.0, 0.0, -0.5]);
+        track(&rig);
+        assert!(!has_event(&rig, EventKind::SafetyChanged, Reason::WorkspaceClamp));
+    }
+    let z_rest = rig.out.telemetry.commanded_position[2];
     for _ in 0..200 {
         rig.velocity([0.0, 0.0, -0.5]);
+        track(&rig);
         // It may creep towards the boundary, never past the margin.
         assert!(!has_event(&rig, EventKind::SafetyChanged, Reason::WorkspaceClamp));
         assert_eq!(rig.out.telemetry.reason(), Ok(Reason::WorkspaceClamp));
     }
-    assert!((rig.out.telemetry.commanded_position[2] - z).abs() < 1e-3);
+    let z_end = rig.out.telemetry.commanded_position[2];
+    assert!((z_end - z_rest).abs() < 1e-3, "crept {} m", z_end - z_rest);
+    // Trapezoidal integration: the second difference of a ramp within a_max is within it.
+    assert!(
+        accel_max <= a_max * (1.0 + 1e-6),
+        "acceleration {accel_max} m/s² > {a_max}"
+    );
     // Moving back in releases it.
     for _ in 0..1000 {
         rig.velocity([0.0, 0.0, 0.5]);
     }
-    assert!(rig.out.telemetry.commanded_position[2] > z);
+    assert!(rig.out.telemetry.commanded_position[2] > z_end);
     assert_eq!(rig.out.telemetry.reason(), Ok(Reason::None));
 }
 
@@ -386,4 +426,71 @@ fn a_trajectory_command_plays_a_loaded_trajectory_and_unknown_ids_are_rejected()
     // Another mode ends it.
     rig.velocity([-0.1, 0.0, 0.0]);
     assert_eq!(rig.out.telemetry.mode(), Ok(cdpr_msgs::CommandMode::Velocity));
+}
+
+#[test]
+fn a_core_started_against_a_drive_elsewhere_latches_restarted_and_resets_without_a_jump() {
+    // Issue 17, item 3: the drive is 10 cm from this core's home (a previous core moved it).
+    let mut rig = Rig::new();
+    let robot = support::robot();
+    let mut cfg = cdpr_rt::TickConfig::for_robot(&robot, 1000.0);
+    cfg.home = cdpr_model::Vector3::new(2.1, 1.75, 1.6);
+    rig.feedback.motor_positions = cdpr_rt::CoreTick::new(&robot, cfg).home_motor_positions();
+    let there = rig.feedback.motor_positions;
+    for _ in 0..50 {
+        rig.velocity([0.1, 0.0, 0.0]);
+        assert_eq!(state(&rig), SafetyState::Restarted);
+        assert_eq!(rig.out.telemetry.reason(), Ok(Reason::CoreRestarted));
+        // Held where the winches are, brake on; the operator's stream is refused.
+        assert!(!rig.out.setpoint.enabled());
+        assert_eq!(rig.out.setpoint.motor_positions, there);
+        assert!(has_event(&rig, EventKind::CommandRejected, Reason::CoreRestarted));
+    }
+    assert!((x(&rig) - 2.1).abs() < 1e-3, "commanded x {}", x(&rig));
+    assert!((rig.out.telemetry.estimated_position[0] - 2.1).abs() < 1e-3);
+    let c = rig.command().reset();
+    rig.step(&[c]);
+    assert_eq!(state(&rig), SafetyState::Stopped);
+    assert!(has_event(&rig, EventKind::Reset, Reason::None));
+    // The first enabled setpoints start at the measured state (bumpless transfer).
+    for k in 0..300 {
+        let before = rig.feedback.motor_positions;
+        rig.velocity([-0.1, 0.0, 0.0]);
+        assert!(rig.out.setpoint.enabled());
+        let step = (0..8)
+            .map(|i| (rig.out.setpoint.motor_positions[i] - before[i]).abs())
+            .fold(0.0, f64::max);
+        // 0.1 m/s and the 0.02 m/s transfer: a fraction of a millimetre per tick.
+        assert!(step < 5e-4, "tick {k}: setpoint {step} m from the measured state");
+    }
+    assert_eq!(state(&rig), SafetyState::Ok);
+    assert!(x(&rig) < 2.1 - 0.01);
+}
+
+#[test]
+fn a_shutdown_stops_at_the_limits_then_brakes() {
+    let mut rig = Rig::new();
+    for _ in 0..300 {
+        rig.velocity([0.1, 0.0, 0.0]);
+    }
+    rig.tick.begin_shutdown();
+    rig.velocity([0.1, 0.0, 0.0]);
+    assert!(has_event(&rig, EventKind::SafetyChanged, Reason::Shutdown));
+    let mut ticks = 1;
+    while !rig.tick.at_rest() {
+        rig.velocity([0.1, 0.0, 0.0]);
+        assert!(has_event(&rig, EventKind::CommandRejected, Reason::Shutdown));
+        ticks += 1;
+        assert!(ticks < 1000, "never came to rest");
+    }
+    // 0.1 m/s at 1 m/s²: 100 ticks.
+    assert!((95..=105).contains(&ticks), "{ticks} ticks");
+    rig.tick.brake(rig.now, &mut rig.out);
+    assert!(rig.out.publish_setpoint && !rig.out.setpoint.enabled());
+    // Held where the winches were last measured (the rig's drive is one tick ahead).
+    let held = (0..8)
+        .map(|i| (rig.out.setpoint.motor_positions[i] - rig.feedback.motor_positions[i]).abs())
+        .fold(0.0, f64::max);
+    assert!(held < 1e-5, "brake setpoint {held} m from the measured positions");
+    assert!(has_event(&rig, EventKind::SafetyChanged, Reason::Shutdown));
 }

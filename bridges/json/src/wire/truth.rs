@@ -24,6 +24,9 @@ pub struct TruthJson {
     pub fell: bool,
     /// Which omni-wheels slip on the sphere.
     pub slipping: [bool; N_LOOPS],
+    /// The drive is braking (not following setpoints). Absent in older recordings: false.
+    #[serde(default)]
+    pub braked: bool,
     /// Flag bits this version does not define (absent when none); refused on decode.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unknown_flags: Option<u32>,
@@ -62,6 +65,7 @@ impl From<&Truth> for TruthJson {
             slack: t.has(Truth::SLACK),
             fell: t.has(Truth::FELL),
             slipping: std::array::from_fn(|k| t.has(Truth::SLIP_1 << k)),
+            braked: t.has(Truth::BRAKED),
             unknown_flags: codes::unknown_bits(t.flags, Truth::KNOWN_FLAGS),
             plate_position: t.plate_position,
             plate_orientation: t.plate_orientation,
@@ -104,6 +108,7 @@ impl TryFrom<&TruthJson> for Truth {
         };
         t.set(Truth::SLACK, j.slack);
         t.set(Truth::FELL, j.fell);
+        t.set(Truth::BRAKED, j.braked);
         for (k, s) in j.slipping.iter().enumerate() {
             t.set(Truth::SLIP_1 << k, *s);
         }

@@ -13,9 +13,10 @@
 //! encoders, [`crate::kinetostatics::PlateEstimator`]) as a correction of the commanded one:
 //! `R_map = Δ R_cmd` with `Δ` a low-pass (time constant [`FRAME_TIME_CONSTANT`]) of the
 //! measured offset `R_meas R_cmdᵀ`. Filtering the offset rather than the orientation keeps
-//! the commanded orientation's smooth rate as the rate feedforward, `ω_map = ω_Δ + Δ ω_cmd`
-//! (from `Ṙ_map = Δ̇ R_cmd + Δ Ṙ_cmd`), and keeps the encoders' quantisation (about 1e-4 rad
-//! of orientation per count on the default robot) out of the wheel rates. While the plate
+//! the commanded orientation's smooth rate as the rate feedforward, `ω_map = Δ ω_cmd`
+//! ([`PlateFrame::rate`]: the offset's own rate is left out), and keeps the encoders'
+//! quantisation (about 1e-4 rad of orientation per count on the default robot) out of the
+//! wheel rates. While the plate
 //! is where it was commanded, `Δ = I` and the law is exactly the feedforward law it was.
 //! Without a measurement (a drive without encoders, the first tick) `Δ` holds.
 
@@ -44,7 +45,8 @@ pub const FRAME_JUMP: f64 = 0.5;
 pub struct MappedFrame {
     /// The orientation the wheels turn the sphere in, `Δ R_cmd`.
     pub r: Matrix3,
-    /// The rate of `Δ` (F0, rad/s): zero on a jump.
+    /// The rate of `Δ` (F0, rad/s): zero on a jump. Reported, not fed forward (see
+    /// [`PlateFrame::rate`]).
     pub offset_rate: Vector3,
     /// The offset was re-aligned at once ([`FRAME_JUMP`]): a change of branch, not a motion.
     pub jumped: bool,
@@ -100,9 +102,16 @@ impl PlateFrame {
         }
     }
 
-    /// The rate of the mapped orientation from the commanded one's, `ω_Δ + Δ ω_cmd`.
-    pub fn rate(&self, offset_rate: &Vector3, cmd_rate: &Vector3) -> Vector3 {
-        offset_rate + self.offset * cmd_rate
+    /// The plate rate the wheels compensate: the commanded one's in the mapped frame,
+    /// `Δ ω_cmd` (the rate of `Δ R_cmd` at constant `Δ`).
+    ///
+    /// The offset's own rate `ω_Δ` is left out. The filter *discovers* an offset that was
+    /// there (the plate did not turn at `ω_Δ`), and `ω_Δ = e/(τ + dt)` turns the estimate's
+    /// encoder jitter `e` (about 1 mrad) into a rate: 0.3 to 0.6 deg/s of sphere-rate error
+    /// measured on the paper-criterion robot at (2, 1.75, 2.94), where leaving it out gives
+    /// the feedforward law's error again.
+    pub fn rate(&self, cmd_rate: &Vector3) -> Vector3 {
+        self.offset * cmd_rate
     }
 }
 
@@ -177,19 +186,18 @@ mod tests {
     }
 
     #[test]
-    fn the_mapped_rate_is_the_derivative_of_the_mapped_orientation() {
-        // ω_map = ω_Δ + Δ ω_cmd, checked by a finite difference of Δ R_cmd.
+    fn the_mapped_rate_is_the_derivative_of_the_mapped_orientation_at_constant_offset() {
+        // ω_map = Δ ω_cmd, checked by a finite difference of Δ R_cmd.
         let f = PlateFrame {
             offset: rot([0.3, -0.2, 1.0]),
             time_constant: 0.0,
         };
         let w_cmd = Vector3::new(0.2, -0.1, 0.05);
-        let w_off = Vector3::new(-0.03, 0.04, 0.01);
         let r0 = rot([0.05, 0.02, -0.1]);
         let h = 1e-6;
         let m0 = f.offset * r0;
-        let m1 = exp_so3(&(w_off * h)) * f.offset * exp_so3(&(w_cmd * h)) * r0;
+        let m1 = f.offset * exp_so3(&(w_cmd * h)) * r0;
         let fd = log_so3(&(m1 * m0.transpose())) / h;
-        assert!((fd - f.rate(&w_off, &w_cmd)).norm() < 1e-6, "{fd:?}");
+        assert!((fd - f.rate(&w_cmd)).norm() < 1e-6, "{fd:?}");
     }
 }

@@ -122,7 +122,7 @@ impl Controller for KinetostaticController {
             input.plate_measured.as_ref()
         };
         let map = self.frame.update(&pose.r, measured, input.dt);
-        let omega_map = self.frame.rate(&map.offset_rate, &plate_omega);
+        let omega_map = self.frame.rate(&plate_omega);
         let phi_dot = wheel_rates(&self.robot, &map.r, &sp.sphere_omega, &omega_map);
         self.wheels.advance(phi_dot, input.dt);
         // The rate feedforward is that of the commanded pose with these wheel rates.

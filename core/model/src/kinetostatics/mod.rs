@@ -48,7 +48,7 @@ mod tests_props;
 #[cfg(test)]
 mod tests_task;
 
-pub use estimate::{EstimateStatus, PlateEstimator};
+pub use estimate::{EstimateStatus, PlateEstimator, MAX_HOLDS};
 pub use forward::{forward, forward_cold, ForwardOptions, ForwardSolution, ForwardStatus, Guess};
 pub use inverse::{
     equilibrium_report, inverse, inverse_from, inverse_sphere_center, EquilibriumReport, InverseOptions,

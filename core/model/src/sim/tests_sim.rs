@@ -187,12 +187,14 @@ fn an_unstable_start_falls_to_a_stable_equilibrium() {
 }
 
 #[test]
-#[ignore = "regression of the measured plate frame (issue 16 note): on the paper-criterion robot at (2, 1.75, 2.94) the sphere-rate error is 50 deg/s; under investigation"]
 fn where_the_least_tilt_equilibrium_is_stable_the_kinetostatic_law_holds_the_plate() {
     // At (2.0, 1.75, 2.94) m the paper-criterion robot's least-tilt equilibrium (21.4 deg) is stable.
     // The kinetostatic law keeps the plate there and, compensating the tilt, turns the sphere
     // as asked; the plain law's level command makes the plate turn over (~176 deg). Without
     // the tension margin: the claim is about the least-tilt equilibrium itself.
+    // Regression (issue 16 note): with the measured frame this once gave 50 deg/s, the
+    // estimator taking one failed Newton start for a fall (179° away), then 0.6 deg/s, the
+    // frame feeding the estimate's encoder jitter forward as a rate.
     let mut robot = Robot::paper_criterion();
     robot.t_margin = 0.0;
     let text = r#"

@@ -36,6 +36,7 @@ impl CoreTick {
         }
         self.feedback_fault = 0;
         self.safety.feedback(now_ns);
+        let first = self.feedback.is_none();
         self.feedback = Some(*fb);
 
         let q = Vector8::from_column_slice(&fb.motor_positions);
@@ -56,6 +57,9 @@ impl CoreTick {
             Some(e) if e.converged => Some(theta_e(&e.pose.r)),
             _ => None,
         };
+        if first {
+            self.first_feedback(fb);
+        }
     }
 
     pub(super) fn take_command(&mut self, now_ns: u64, cmd: &OperatorCommand, out: &mut TickOutputs) {
@@ -79,19 +83,41 @@ impl CoreTick {
         self.last_source = cmd.source_id;
         self.last_sequence = Some(cmd.sequence);
         let previous = self.active.mode();
+        let motion = matches!(
+            mode,
+            CommandMode::Velocity | CommandMode::PoseTarget | CommandMode::Trajectory
+        );
+        if self.shutting_down && mode != CommandMode::Estop {
+            reject(self, out, &Rejection::new("mode", Reason::Shutdown));
+            return;
+        }
+        if motion && self.safety.state() == ModelState::Restarted {
+            // Nothing moves after a restart until the holder resets (lifecycle.rs).
+            reject(self, out, &Rejection::new("mode", Reason::CoreRestarted));
+            return;
+        }
         match mode {
             CommandMode::Estop => {
                 self.safety.estop();
                 self.active = Active::Hold;
             }
             CommandMode::Reset => {
-                let faulted = self.safety.state() == ModelState::Fault;
+                let before = self.safety.state();
                 if self.safety.reset(now_ns).is_err() {
                     reject(self, out, &Rejection::new("mode", Reason::FeedbackLost));
                     return;
                 }
-                if faulted {
-                    self.resync_to_estimate();
+                match before {
+                    ModelState::Fault => {
+                        self.resync_to_estimate();
+                    }
+                    ModelState::Restarted if !self.reset_restart() => {
+                        // No estimate of where the plate is: it stays latched.
+                        self.safety.restarted();
+                        reject(self, out, &Rejection::new("mode", Reason::InfeasiblePose));
+                        return;
+                    }
+                    _ => {}
                 }
                 self.active = Active::Hold;
             }
@@ -211,17 +237,18 @@ impl CoreTick {
     /// a restarted drive does not see a jump.
     /// The wheel angles too: a restarted simulator starts them at zero, so the loops'
     /// differential motor coordinates are offset by what the controller had integrated.
-    pub(super) fn resync_to_estimate(&mut self) {
+    /// `false` (nothing changed) without a usable estimate.
+    pub(super) fn resync_to_estimate(&mut self) -> bool {
         let Some((p, phi)) = self
             .estimate
             .as_ref()
             .filter(|e| e.converged)
             .map(|e| (e.pose.p, e.phi))
         else {
-            return;
+            return false;
         };
         let Some(m) = self.margin_at(&p).filter(|m| *m >= self.cfg.safety.min_margin) else {
-            return;
+            return false;
         };
         self.shaper.position = p;
         self.shaper.velocity = Vector3::zeros();
@@ -229,9 +256,51 @@ impl CoreTick {
         self.last_good = p;
         self.last_margin = m;
         self.clamped = false;
+        self.braking = false;
         self.phi_offset = phi - self.control.phi;
         let zero = Vector8::zeros();
         self.q_offset = self.robot.motor_coordinates_from_lengths(&zero, &self.phi_offset);
+        true
+    }
+
+    /// Step 4½ (issue 17, item 6): look ahead by the braking distance. If the plate could
+    /// not stop inside the workspace (with the margin) from this tick's shaped state, the
+    /// tick is shaped again from `before` as a controlled stop, so the setpoint decelerates
+    /// into the boundary within `a_max` instead of stopping dead at it (11–45 m/s² measured
+    /// on the old code). The stop point of braking at `a` every tick from speed `v` is
+    /// `v²/2a + v·dt` ahead (trapezoidal integration, one tick of slack). The hard clamp of
+    /// [`Self::keep_in_workspace`] stays as the net for a non-convex boundary.
+    pub(super) fn brake_before_boundary(
+        &mut self,
+        before: &Shaper,
+        now_ns: u64,
+        dt: f64,
+        out: &mut TickOutputs,
+    ) {
+        let v = self.shaper.velocity;
+        let speed = v.norm();
+        if speed == 0.0 {
+            return;
+        }
+        let ahead = speed / (2.0 * self.cfg.shape.a_max) + dt;
+        let stop_at = self.shaper.position + v * ahead;
+        let min = self.cfg.safety.min_margin;
+        match self.margin_at(&stop_at) {
+            // Hysteresis, as for the clamp: one event per approach, not one per tick.
+            Some(m) if m >= min + CLAMP_HYSTERESIS_N => {
+                self.braking = false;
+                return;
+            }
+            Some(m) if m >= min => return,
+            _ => {}
+        }
+        self.shaper = *before;
+        self.shaper.stop(dt, &self.cfg.shape);
+        if !self.braking && !self.clamped {
+            let e = Event::new(EventKind::SafetyChanged, Reason::WorkspaceClamp, 0, now_ns);
+            self.push_event(out, e);
+        }
+        self.braking = true;
     }
 
     /// Step 5: the shaped position stays in the static workspace with the margin.
@@ -255,6 +324,10 @@ impl CoreTick {
                 self.shaper.velocity = Vector3::zeros();
                 if !self.clamped {
                     self.clamped = true;
+                    if self.braking {
+                        // Announced when the braking began.
+                        return;
+                    }
                     let e = Event::new(EventKind::SafetyChanged, Reason::WorkspaceClamp, 0, now_ns);
                     self.push_event(out, e);
                 }

@@ -17,7 +17,7 @@ impl CoreTick {
         } else if self.feedback.is_none() && self.safety.state() == ModelState::Stopped {
             // Waiting for the drive's first feedback.
             Reason::FeedbackLost.code()
-        } else if self.clamped && self.safety.state() == ModelState::Ok {
+        } else if (self.clamped || self.braking) && self.safety.state() == ModelState::Ok {
             Reason::WorkspaceClamp.code()
         } else {
             reason_code(self.safety.reason()).code()
