@@ -9,48 +9,40 @@
 //! `cargo bench --profile dev --bench fault_latency` (reuses the test build; the times are
 //! dominated by the timeouts, not by compute). Prints one Markdown table row per case.
 
-use std::path::Path;
-use std::process::{Child, Command, Stdio};
+#[path = "../tests/support/mod.rs"]
+mod support;
+
 use std::time::{Duration, Instant};
 
 use cdpr_rt::ipc::{node, ClientPorts, TruthPort};
 use cdpr_rt::msgs::{isolated_config, OperatorCommand, Reason, SafetyState, ServiceNames, Telemetry, Truth};
+use support::{lifting_loops, temp_dir, Proc};
+
+/// kill(2) directly: `Proc::signal` runs `kill(1)`, whose start-up would count as latency.
+fn kill(p: &Proc, sig: libc::c_int) {
+    // SAFETY: kill(2) on our own child, not yet reaped.
+    unsafe {
+        libc::kill(p.pid() as libc::pid_t, sig);
+    }
+}
+
+fn spawn(name: &str, sub: &str, prefix: &str, dir: &std::path::Path) -> Proc {
+    let cfg = lifting_loops();
+    let args = [
+        sub,
+        "--config",
+        cfg.to_str().unwrap(),
+        "--home",
+        "2,1.75,1.6",
+        "--iceoryx-prefix",
+        prefix,
+    ];
+    Proc::spawn(name, &args, dir)
+}
 
 const ROBOT: &str = "lifting-loops";
 const RUNS: usize = 7;
 const TIMEOUT: Duration = Duration::from_secs(30);
-
-struct Proc(Child);
-
-impl Proc {
-    fn spawn(sub: &str, prefix: &str) -> Self {
-        let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/lifting-loops.toml");
-        let child = Command::new(env!("CARGO_BIN_EXE_cdpr"))
-            .arg(sub)
-            .arg("--config")
-            .arg(&config)
-            .args(["--home", "2,1.75,1.6", "--iceoryx-prefix", prefix])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("spawn cdpr");
-        Self(child)
-    }
-
-    fn signal(&self, sig: libc::c_int) {
-        // SAFETY: kill(2) on our own child, not yet reaped.
-        unsafe {
-            libc::kill(self.0.id() as libc::pid_t, sig);
-        }
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
 
 /// The fault of one case; the reaction it waits for.
 #[derive(Clone, Copy)]
@@ -91,8 +83,9 @@ impl Case {
 fn run(case: Case, k: usize) -> f64 {
     let config = isolated_config(&format!("fault-lat-{k}")).unwrap();
     let prefix = config.global.prefix.to_string();
-    let sim = Proc::spawn("sim", &prefix);
-    let core = Proc::spawn("core", &prefix);
+    let dir = temp_dir(&format!("fault-lat-{k}"));
+    let sim = spawn("sim", "sim", &prefix, &dir);
+    let core = spawn("core", "core", &prefix, &dir);
     let node = node("observer", &config).unwrap();
     let names = ServiceNames::new(ROBOT).unwrap();
     let client = ClientPorts::open(&node, &names).unwrap();
@@ -121,9 +114,9 @@ fn run(case: Case, k: usize) -> f64 {
     }
     let t0 = Instant::now();
     match case {
-        Case::DriveKill => sim.signal(libc::SIGKILL),
-        Case::CoreKill => core.signal(libc::SIGKILL),
-        Case::CoreTerm => core.signal(libc::SIGTERM),
+        Case::DriveKill => kill(&sim, libc::SIGKILL),
+        Case::CoreKill => kill(&core, libc::SIGKILL),
+        Case::CoreTerm => kill(&core, libc::SIGTERM),
         Case::Estop => {
             seq += 1;
             client

@@ -16,8 +16,9 @@ use cdpr_rt::msgs::{EventKind, OperatorCommand, Reason, SafetyState, ServiceName
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use support::operator::until;
 use support::truth::{read_truth, Log};
-use support::{lifting_loops, temp_dir, Proc, TIMEOUT};
+use support::{lifting_loops, temp_dir, Proc};
 
 const ROBOT: &str = "lifting-loops";
 
@@ -33,31 +34,6 @@ fn spawn(name: &str, sub: &str, prefix: &str, dir: &std::path::Path) -> Proc {
         prefix,
     ];
     Proc::spawn(name, &args, dir)
-}
-
-/// The operator: sends `command()` every 5 ms until `done` holds for the newest telemetry.
-fn until(
-    client: &ClientPorts,
-    mut command: impl FnMut() -> Option<OperatorCommand>,
-    what: &str,
-    mut done: impl FnMut(&Telemetry) -> bool,
-) -> Telemetry {
-    let start = Instant::now();
-    let mut t = None;
-    loop {
-        if let Some(c) = command() {
-            client.send_command(&c).unwrap();
-        }
-        client.receive_telemetry(&mut t).unwrap();
-        if let Some(s) = t.as_ref().filter(|s| done(s)) {
-            return *s;
-        }
-        assert!(
-            start.elapsed() < TIMEOUT,
-            "timed out waiting for {what}; last {t:?}"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
 }
 
 fn newest_truth(log: &Log) -> [f64; 3] {

@@ -3,13 +3,15 @@
 //! the commands triggers the watchdog stop, and both processes exit cleanly on SIGINT.
 //! Bounded waits with generous timeouts; no timing asserts.
 
+mod support;
+
 use cdpr_rt::ipc::{node, ClientPorts};
 use cdpr_rt::msgs::{isolated_config, OperatorCommand, Reason, SafetyState, ServiceNames, Telemetry};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-const TIMEOUT: Duration = Duration::from_secs(60);
+use support::operator::until;
+use support::TIMEOUT;
 
 /// Kills the child if the test fails before it is stopped.
 struct Proc(Option<Child>);
@@ -71,34 +73,6 @@ impl Drop for Proc {
             }
             eprintln!("child {} (status before kill: {status:?}) stderr:\n{err}", c.id());
         }
-    }
-}
-
-/// Polls telemetry until `done` holds for the newest sample, sending `command` (if any)
-/// every few milliseconds.
-fn until(
-    client: &ClientPorts,
-    mut command: impl FnMut() -> Option<OperatorCommand>,
-    what: &str,
-    mut done: impl FnMut(&Telemetry) -> bool,
-) -> Telemetry {
-    let start = Instant::now();
-    let mut t = None;
-    loop {
-        if let Some(c) = command() {
-            client.send_command(&c).unwrap();
-        }
-        client.receive_telemetry(&mut t).unwrap();
-        if let Some(s) = &t {
-            if done(s) {
-                return *s;
-            }
-        }
-        assert!(
-            start.elapsed() < TIMEOUT,
-            "timed out waiting for {what}; last {t:?}"
-        );
-        std::thread::sleep(Duration::from_millis(5));
     }
 }
 

@@ -163,4 +163,5 @@ pub fn channel<'a>(info: &'a serde_json::Value, robot: &str, stream: &str) -> &'
         .unwrap_or_else(|| panic!("no channel {topic} in {info:#}"))
 }
 
+pub mod operator;
 pub mod truth;
