@@ -3,7 +3,9 @@
 
 It declares its liveliness token, acquires control, drives the plate a short way with a
 velocity command (renewing the lease as it goes), holds, releases control and prints the
-telemetry it saw. Run it against `cdpr up --headless` (or `cdpr bridge` on a robot):
+telemetry it saw. Control is bound to this Zenoh session: the reply to `acquire` carries a
+`token` that every later command, renew and release must attach (Zenoh attachment, the
+token's text); without it the bridge refuses them (reason `not_the_holder_session`). Run it against `cdpr up --headless` (or `cdpr bridge` on a robot):
 
     python3 examples/python/operator.py --endpoint tcp/127.0.0.1:7447
 
@@ -39,9 +41,13 @@ def main() -> int:
     with zenoh.open(conf) as session:
         token = session.liveliness().declare_token(f"{base}/operators/{args.operator}")
 
+        # The control token once acquired: attached to commands and control queries.
+        control = {"token": None}
+
         def query(key, payload=None):
             body = json.dumps(payload) if payload is not None else None
-            for reply in session.get(key, payload=body, timeout=3.0):
+            token = control["token"] if key.endswith("/control") else None
+            for reply in session.get(key, payload=body, attachment=token, timeout=3.0):
                 if reply.ok is not None:
                     return json.loads(reply.ok.payload.to_string())
                 raise RuntimeError(f"{key}: error reply {reply.err.payload.to_string()}")
@@ -80,10 +86,15 @@ def main() -> int:
 
         lease = 1.0
         reply = query(f"{base}/control", {"operator": args.operator, "action": "acquire", "lease_s": lease})
-        print("control:", json.dumps(reply))
+        print("control:", json.dumps({k: v for k, v in reply.items() if k != "token"}))  # the token is a secret
         if not reply["granted"]:
             print("control refused:", reply.get("reason"), file=sys.stderr)
             return 1
+        control["token"] = reply["token"]
+
+        def put(key, payload):
+            session.put(key, json.dumps(payload), attachment=control["token"])
+
         with lock:
             start = states[-1]["commanded_position"]
 
@@ -91,7 +102,7 @@ def main() -> int:
         t0 = last_renew = time.time()
         while time.time() - t0 < args.seconds:
             # The command is also the heartbeat: the core stops after 200 ms without one.
-            session.put(f"{base}/cmd/velocity", json.dumps(velocity))
+            put(f"{base}/cmd/velocity", velocity)
             if time.time() - last_renew > lease / 3:
                 r = query(f"{base}/control", {"operator": args.operator, "action": "renew", "lease_s": lease})
                 if not r["granted"]:
@@ -99,7 +110,7 @@ def main() -> int:
                     return 1
                 last_renew = time.time()
             time.sleep(0.05)
-        session.put(f"{base}/cmd/hold", json.dumps({"operator": args.operator}))
+        put(f"{base}/cmd/hold", {"operator": args.operator})
         time.sleep(0.5)
         print("release:", json.dumps(query(f"{base}/control", {"operator": args.operator, "action": "release"})))
 

@@ -24,8 +24,8 @@ pub struct BridgeArgs {
     /// Control lease granted when an operator asks for none.
     #[arg(long, value_name = "S", default_value_t = 2.0)]
     pub lease: f64,
-    /// Longest control lease granted.
-    #[arg(long, value_name = "S", default_value_t = 30.0)]
+    /// Longest control lease granted (at most 5 s).
+    #[arg(long, value_name = "S", default_value_t = LeaseLimits::MAX_S)]
     pub max_lease: f64,
     /// iceoryx2 prefix (isolates parallel systems; default: $CDPR_ICEORYX_PREFIX or iceoryx2's).
     #[arg(long, value_name = "PREFIX")]

@@ -125,21 +125,25 @@ impl DecodeError {
     }
 }
 
-/// The closest existing [`Reason`] for a decode problem. `cdpr-msgs` has no "malformed
-/// payload" reason, so everything except a non-finite number maps to
-/// [`Reason::OutOfRangeCommand`] (the command, as sent, is outside what is accepted); the
-/// event's `field` and `message` carry the detail. See also [`DecodeError::reason`].
+/// The [`Reason`] for a decode problem: a payload that is not the message it should be
+/// (not UTF-8, bad syntax, a wrong type, a missing or unknown field, a wrong array length or
+/// unknown name, too large) is [`Reason::InvalidPayload`]; a well-formed number that does
+/// not fit its type (`1e999`, `-1` for a `u32`) is [`Reason::OutOfRangeCommand`], and a NaN
+/// or infinity [`Reason::NonFiniteCommand`], as the core names the same problems. Keeping
+/// "could not read it" apart from "read it, and it is out of limits" lets an operator (and
+/// an audit of the events) tell a broken client from a bad command. The event's `field`
+/// and `message` carry the detail. See also [`DecodeError::reason`].
 pub fn reason_for(kind: DecodeErrorKind) -> Reason {
     match kind {
         DecodeErrorKind::NonFinite => Reason::NonFiniteCommand,
+        DecodeErrorKind::OutOfRange => Reason::OutOfRangeCommand,
         DecodeErrorKind::NotUtf8
         | DecodeErrorKind::Syntax
         | DecodeErrorKind::WrongType
         | DecodeErrorKind::MissingField
         | DecodeErrorKind::UnknownField
-        | DecodeErrorKind::OutOfRange
         | DecodeErrorKind::InvalidValue
-        | DecodeErrorKind::TooLarge => Reason::OutOfRangeCommand,
+        | DecodeErrorKind::TooLarge => Reason::InvalidPayload,
     }
 }
 

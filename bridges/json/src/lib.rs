@@ -35,8 +35,8 @@ mod wire;
 pub use error::{decode, encode, reason_for, DecodeError, DecodeErrorKind, MAX_PAYLOAD_BYTES};
 pub use player::{PlayerAction, PlayerOp, PlayerReply, PlayerRequest};
 pub use reply::{
-    BridgeCounters, ConfigReply, ControlAction, ControlReply, ControlRequest, ErrorReply, PoseCheckReply,
-    PoseCheckRequest, StatusReply,
+    BridgeCounters, ConfigReply, ControlAction, ControlReply, ControlRequest, CoreLink, ErrorReply,
+    PoseCheckReply, PoseCheckRequest, StatusReply,
 };
 pub use request::{
     CommandKind, EstopCommand, HoldCommand, OperatorRequest, PoseCommand, ResetCommand, TrajectoryCommand,

@@ -4,10 +4,10 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use cdpr_msgs::N_MOTORS;
+use cdpr_msgs::{N_MOTORS, SOURCE_ID_LEN};
 
 use crate::codes;
-use crate::DecodeError;
+use crate::{decode, DecodeError};
 
 /// A query on `control`: take, keep or give up the right to command the robot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -22,6 +22,17 @@ pub struct ControlRequest {
     /// Requested lease, s (absent: the bridge's default); the bridge may shorten it. Control
     /// lapses unless renewed before the lease ends.
     pub lease_s: Option<f64>,
+}
+
+impl ControlRequest {
+    /// Decodes a `control` query's payload and checks the operator id with the rule of
+    /// command sources (1–16 of `[A-Za-z0-9_-]`), so that no id that could never send a
+    /// valid command (`""`, `a/b`, `é`, 40 characters) can hold control and lock others out.
+    pub fn decode(bytes: &[u8]) -> Result<ControlRequest, DecodeError> {
+        let r: ControlRequest = decode(bytes)?;
+        codes::encode_id::<SOURCE_ID_LEN>("operator", &r.operator)?;
+        Ok(r)
+    }
 }
 
 /// What a `ControlRequest` asks.
@@ -48,6 +59,12 @@ pub struct ControlReply {
     pub lease_s: Option<f64>,
     /// Why not, when not granted (e.g. `held by alice`).
     pub reason: Option<String>,
+    /// The control token, in the reply to a granted `acquire` only: 32 lowercase hex
+    /// digits (128 random bits) that the holder's session must attach (Zenoh attachment,
+    /// the token's ASCII bytes) to every later command, `renew` and `release`. Only the
+    /// querying session receives a reply, so only it can know the token; see
+    /// `docs/security.md`.
+    pub token: Option<String>,
 }
 
 /// A query on `check`: could the robot go to this pose?
@@ -93,6 +110,13 @@ pub struct BridgeCounters {
     pub invalid_payloads: u64,
     /// Commands from an operator not holding control.
     pub not_in_control: u64,
+    /// Commands and control requests naming the holder but not carrying its control token
+    /// (another session, or a stale token).
+    pub not_the_holder_session: u64,
+    /// Commands and control requests refused because the core was lost.
+    pub refused_core_lost: u64,
+    /// E-stops obeyed although their payload was invalid.
+    pub estops_with_invalid_payload: u64,
     /// Telemetry samples received from the core.
     pub telemetry_received: u64,
     /// Samples published on `state`.
@@ -109,9 +133,13 @@ pub struct StatusReply {
     pub robot: String,
     /// The bridge's version (`cdpr` crate version).
     pub bridge_version: String,
-    /// The last telemetry's safety state, `null` before the first sample.
+    /// Whether the bridge hears the core: `live`, `lost` (no telemetry for the bridge's
+    /// core timeout, 100 ms by default), or `waiting` (none yet since the bridge started).
+    pub core: CoreLink,
+    /// The last telemetry's safety state; `null` before the first sample and while the core
+    /// is lost (the last sample no longer says anything about the robot).
     pub safety_state: Option<String>,
-    /// The last telemetry's reason.
+    /// The last telemetry's reason; `core_lost` while the core is lost.
     pub reason: Option<String>,
     /// The operator in control, if any.
     pub holder: Option<String>,
@@ -123,6 +151,30 @@ pub struct StatusReply {
     pub playback: bool,
     /// The bridge's counters.
     pub counters: BridgeCounters,
+}
+
+/// Whether the bridge hears the core (`StatusReply::core`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CoreLink {
+    /// No telemetry yet since the bridge started: commands are refused.
+    Waiting,
+    /// Telemetry arrives.
+    Live,
+    /// Telemetry stopped for longer than the core timeout: commands (but e-stops) and
+    /// control requests (but releases) are refused until it comes back.
+    Lost,
+}
+
+impl CoreLink {
+    /// The snake_case name, as in JSON.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Waiting => "waiting",
+            Self::Live => "live",
+            Self::Lost => "lost",
+        }
+    }
 }
 
 /// The reply on `config`: what a client needs to draw and check poses.

@@ -17,8 +17,31 @@ pub struct SchemaFile {
     pub schema: serde_json::Value,
 }
 
+/// Adds the `maximum` that schemars leaves out of fixed-width unsigned integers (it writes
+/// `"format": "uint32", "minimum": 0` only, and `format` is an annotation most validators
+/// ignore): without it a schema-valid `seq` of 2^32 would be refused by the decoder.
+fn bound_unsigned(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(obj) => {
+            let max = match obj.get("format").and_then(|f| f.as_str()) {
+                Some("uint8") => Some(u64::from(u8::MAX)),
+                Some("uint16") => Some(u64::from(u16::MAX)),
+                Some("uint32") => Some(u64::from(u32::MAX)),
+                _ => None,
+            };
+            if let Some(m) = max {
+                obj.entry("maximum").or_insert(m.into());
+            }
+            obj.values_mut().for_each(bound_unsigned);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(bound_unsigned),
+        _ => {}
+    }
+}
+
 fn file<T: JsonSchema>(name: &'static str) -> SchemaFile {
     let mut schema = schemars::schema_for!(T).to_value();
+    bound_unsigned(&mut schema);
     // The API names payloads without the `Json` suffix of the Rust wire types.
     if let Some(obj) = schema.as_object_mut() {
         obj.insert("title".into(), name.into());

@@ -283,8 +283,12 @@ fn to_command_refuses_what_rust_code_can_build() {
 #[test]
 fn reasons_and_error_replies() {
     assert_eq!(reason_for(K::NonFinite), Reason::NonFiniteCommand);
-    for kind in K::ALL.into_iter().filter(|k| *k != K::NonFinite) {
-        assert_eq!(reason_for(kind), Reason::OutOfRangeCommand, "{kind}");
+    assert_eq!(reason_for(K::OutOfRange), Reason::OutOfRangeCommand);
+    for kind in K::ALL
+        .into_iter()
+        .filter(|k| !matches!(k, K::NonFinite | K::OutOfRange))
+    {
+        assert_eq!(reason_for(kind), Reason::InvalidPayload, "{kind}");
     }
     let names: std::collections::HashSet<_> = K::ALL.iter().map(|k| k.as_str()).collect();
     assert_eq!(names.len(), K::ALL.len());

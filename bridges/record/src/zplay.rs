@@ -179,6 +179,12 @@ impl ZenohSink {
                     let s = StatusReply {
                         robot: name.clone(),
                         bridge_version: format!("cdpr play {}", env!("CARGO_PKG_VERSION")),
+                        // The player is its own "core": its samples are the recording's.
+                        core: if t.is_some() {
+                            cdpr_json::CoreLink::Live
+                        } else {
+                            cdpr_json::CoreLink::Waiting
+                        },
                         safety_state: t
                             .and_then(|t| t.safety_state().ok())
                             .map(|x| x.as_str().to_string()),

@@ -1,14 +1,27 @@
-//! Control arbitration: at most one operator holds control, under a lease it must renew.
+//! Control arbitration: at most one operator holds control, under a lease it must renew,
+//! bound to the Zenoh session that acquired it by a [`ControlToken`].
 //!
-//! Pure state over an injected clock (`now_ns`), so every rule is tested without Zenoh.
-//! The bridge asks [`Arbiter::allows`] before forwarding a command, calls
-//! [`Arbiter::expire`] every cycle and [`Arbiter::operator_gone`] when an operator's
-//! liveliness token disappears; a [`Lost`] from either means "stop the robot".
+//! Pure state over an injected clock (`now_ns`) and injected tokens, so every rule is tested
+//! without Zenoh. The bridge asks [`Arbiter::allows`] before forwarding a command, calls
+//! [`Arbiter::expire`] every cycle, [`Arbiter::operator_present`] and
+//! [`Arbiter::operator_gone`] as operators' liveliness tokens come and go, and
+//! [`Arbiter::watchdog_stopped`] when the core's command watchdog stops the robot; a
+//! [`Lost`] means "stop the robot".
+//!
+//! Who is the holder: the session that got the token in the reply to its `acquire` (only
+//! the querier receives a reply). A command, renew or release naming the holder without
+//! that token comes from another session and is refused with
+//! [`Reason::NotTheHolderSession`], whatever `operator` it writes.
 //!
 //! E-stop is not arbitrated: any operator that Zenoh's access control lets put on the
 //! e-stop key is obeyed, holder or not (the bridge never asks the arbiter for it).
 
+use std::collections::BTreeSet;
+
 use cdpr_json::{ControlAction, ControlReply};
+use cdpr_msgs::Reason;
+
+use crate::token::ControlToken;
 
 /// Lease bounds, in seconds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,8 +31,15 @@ pub struct LeaseLimits {
     /// Shortest lease granted (a shorter request is raised to this).
     pub min_s: f64,
     /// Longest lease granted (a longer request is cut to this): bounds how long a frozen
-    /// operator can keep control while its liveliness token stays up.
+    /// operator can keep control while its liveliness token stays up. At most
+    /// [`LeaseLimits::MAX_S`].
     pub max_s: f64,
+}
+
+impl LeaseLimits {
+    /// The longest lease any configuration may grant, s: a frozen operator (SIGSTOP, a hung
+    /// UI) whose Zenoh session and liveliness token stay up keeps control at most this long.
+    pub const MAX_S: f64 = 5.0;
 }
 
 impl Default for LeaseLimits {
@@ -27,7 +47,7 @@ impl Default for LeaseLimits {
         Self {
             default_s: 2.0,
             min_s: 0.2,
-            max_s: 30.0,
+            max_s: Self::MAX_S,
         }
     }
 }
@@ -51,17 +71,39 @@ pub struct Lost {
     pub why: LostWhy,
 }
 
-/// A command from someone who does not hold control.
+/// A command the holder's session may not send now, or one from someone else.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct NotInControl {
     /// Who holds control, if anyone.
     pub holder: Option<String>,
+    /// [`Reason::RejectedNotInControl`] (another operator, or nobody, holds control),
+    /// [`Reason::NotTheHolderSession`] (the holder's id without its token) or
+    /// [`Reason::CommandTimeout`] (the holder must renew after a watchdog stop).
+    pub reason: Reason,
+    /// A sentence for people.
+    pub message: String,
+}
+
+/// The answer to a control request.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    /// What the querier gets.
+    pub reply: ControlReply,
+    /// Control lost on the way (a lapsed lease expired first).
+    pub lost: Option<Lost>,
+    /// When refused, the machine-readable reason (announced as a `command_rejected` event
+    /// when it is [`Reason::NotTheHolderSession`]).
+    pub refused: Option<Reason>,
 }
 
 #[derive(Debug, Clone)]
 struct Holder {
     operator: String,
+    token: ControlToken,
     expires_ns: u64,
+    /// The core's command watchdog stopped the robot while this holder moved it: its next
+    /// motion command needs a renew first (a frozen operator must not resume on its own).
+    needs_renew: bool,
 }
 
 /// The arbitration state.
@@ -69,6 +111,8 @@ struct Holder {
 pub struct Arbiter {
     limits: LeaseLimits,
     holder: Option<Holder>,
+    /// Operator ids whose liveliness token is present.
+    present: BTreeSet<String>,
 }
 
 fn secs_to_ns(s: f64) -> u64 {
@@ -77,7 +121,11 @@ fn secs_to_ns(s: f64) -> u64 {
 
 impl Arbiter {
     pub fn new(limits: LeaseLimits) -> Self {
-        Self { limits, holder: None }
+        Self {
+            limits,
+            holder: None,
+            present: BTreeSet::new(),
+        }
     }
 
     /// Who holds control now (a lapsed lease still counts until [`Self::expire`] runs).
@@ -100,51 +148,150 @@ impl Arbiter {
         }
     }
 
-    /// Handles an acquire / renew / release request from `operator`.
+    /// Handles an acquire / renew / release request from `operator`, which presented
+    /// `presented` (the attachment of its query, if it was a token). `fresh` is the token
+    /// a granted acquire hands out (the caller draws it, so this stays pure).
     ///
-    /// Acquire while holding renews; renew without holding is refused (the operator must
-    /// notice it lost control rather than silently regain it); release by a non-holder is
-    /// refused. A lapsed lease is expired first, so a stale holder never blocks an acquire.
+    /// Acquire needs the operator's liveliness token to be present, and nobody else in
+    /// control; acquire while holding (with the token) renews and hands the same token
+    /// back. Renew and release need the holder's token; renew without holding is refused
+    /// (the operator must notice it lost control rather than silently regain it). A lapsed
+    /// lease is expired first, so a stale holder never blocks an acquire.
     pub fn request(
         &mut self,
         now_ns: u64,
         operator: &str,
         action: ControlAction,
         lease_s: Option<f64>,
-    ) -> (ControlReply, Option<Lost>) {
+        presented: Option<&ControlToken>,
+        fresh: ControlToken,
+    ) -> Decision {
         let lost = self.expire(now_ns);
         let lease = self.lease_s(lease_s);
         let current = self.holder().map(str::to_string);
-        let mine = current.as_deref() == Some(operator);
-        let reply = match action {
-            ControlAction::Acquire | ControlAction::Renew
-                if mine || (current.is_none() && action == ControlAction::Acquire) =>
-            {
+        let named = current.as_deref() == Some(operator);
+        let proven = self.holder.as_ref().is_some_and(|h| h.token.matches(presented));
+        let refuse = |reason: Reason, why: &str| Decision {
+            reply: refusal(current.clone(), why),
+            lost: lost.clone(),
+            refused: Some(reason),
+        };
+        if named && !proven {
+            return refuse(
+                Reason::NotTheHolderSession,
+                "refused: this session does not hold control (no or wrong control token)",
+            );
+        }
+        match action {
+            ControlAction::Acquire | ControlAction::Renew if named => {
+                let h = self.holder.as_mut().expect("named implies a holder");
+                h.expires_ns = now_ns.saturating_add(secs_to_ns(lease));
+                h.needs_renew = false;
+                let token = (action == ControlAction::Acquire).then(|| h.token.to_hex());
+                Decision {
+                    reply: grant(Some(operator), Some(lease), None, token),
+                    lost,
+                    refused: None,
+                }
+            }
+            ControlAction::Acquire if current.is_some() => refuse(
+                Reason::RejectedNotInControl,
+                "control is held by another operator",
+            ),
+            ControlAction::Acquire if !self.present.contains(operator) => refuse(
+                Reason::NotTheHolderSession,
+                "no liveliness token for this operator: declare cdpr/<robot>/operators/<id> first",
+            ),
+            ControlAction::Acquire => {
+                let token = fresh.to_hex();
                 self.holder = Some(Holder {
                     operator: operator.to_string(),
+                    token: fresh,
                     expires_ns: now_ns.saturating_add(secs_to_ns(lease)),
+                    needs_renew: false,
                 });
-                grant(Some(operator), Some(lease), None)
+                Decision {
+                    reply: grant(Some(operator), Some(lease), None, Some(token)),
+                    lost,
+                    refused: None,
+                }
             }
-            ControlAction::Acquire => refuse(current, "control is held by another operator"),
-            ControlAction::Renew => refuse(current, "renew refused: this operator does not hold control"),
-            ControlAction::Release if mine => {
+            ControlAction::Renew => refuse(
+                Reason::RejectedNotInControl,
+                "renew refused: this operator does not hold control",
+            ),
+            ControlAction::Release if named => {
                 self.holder = None;
-                grant(None, None, Some("released"))
+                Decision {
+                    reply: grant(None, None, Some("released"), None),
+                    lost,
+                    refused: None,
+                }
             }
-            ControlAction::Release => refuse(current, "release refused: this operator does not hold control"),
-        };
-        (reply, lost)
+            ControlAction::Release => refuse(
+                Reason::RejectedNotInControl,
+                "release refused: this operator does not hold control",
+            ),
+        }
     }
 
-    /// May `operator` command the robot now?
-    pub fn allows(&self, now_ns: u64, operator: &str) -> Result<(), NotInControl> {
-        match &self.holder {
-            Some(h) if h.operator == operator && now_ns < h.expires_ns => Ok(()),
-            Some(h) => Err(NotInControl {
-                holder: (now_ns < h.expires_ns).then(|| h.operator.clone()),
-            }),
-            None => Err(NotInControl { holder: None }),
+    /// May `operator`, presenting `presented`, send a command now? `motion` (velocity,
+    /// pose, trajectory, as opposed to hold and reset) is what a watchdog stop holds back
+    /// until a renew.
+    pub fn allows(
+        &self,
+        now_ns: u64,
+        operator: &str,
+        presented: Option<&ControlToken>,
+        motion: bool,
+    ) -> Result<(), NotInControl> {
+        let live = self.holder.as_ref().filter(|h| now_ns < h.expires_ns);
+        let Some(h) = live else {
+            return Err(NotInControl {
+                holder: None,
+                reason: Reason::RejectedNotInControl,
+                message: "nobody holds control: acquire it first (query cdpr/<robot>/control)".into(),
+            });
+        };
+        let refuse = |reason: Reason, message: String| {
+            Err(NotInControl {
+                holder: Some(h.operator.clone()),
+                reason,
+                message,
+            })
+        };
+        if h.operator != operator {
+            refuse(
+                Reason::RejectedNotInControl,
+                format!("control is held by `{}`", h.operator),
+            )
+        } else if !h.token.matches(presented) {
+            refuse(
+                Reason::NotTheHolderSession,
+                format!(
+                    "`{operator}` holds control from another session: this one has no or a wrong control token"
+                ),
+            )
+        } else if h.needs_renew && motion {
+            refuse(
+                Reason::CommandTimeout,
+                "the command watchdog stopped the robot: renew control before moving again".into(),
+            )
+        } else {
+            Ok(())
+        }
+    }
+
+    /// The core's command watchdog stopped a motion (the holder stopped sending): the
+    /// holder's next motion command needs a renew first. Returns whether a holder was
+    /// flagged.
+    pub fn watchdog_stopped(&mut self) -> bool {
+        match &mut self.holder {
+            Some(h) => {
+                h.needs_renew = true;
+                true
+            }
+            None => false,
         }
     }
 
@@ -162,8 +309,14 @@ impl Arbiter {
         }
     }
 
+    /// The liveliness token of `operator` appeared.
+    pub fn operator_present(&mut self, operator: &str) {
+        self.present.insert(operator.to_string());
+    }
+
     /// The liveliness token of `operator` vanished: frees control if it held it.
     pub fn operator_gone(&mut self, operator: &str) -> Option<Lost> {
+        self.present.remove(operator);
         if self.holder() == Some(operator) {
             self.holder = None;
             Some(Lost {
@@ -176,21 +329,28 @@ impl Arbiter {
     }
 }
 
-fn grant(holder: Option<&str>, lease_s: Option<f64>, reason: Option<&str>) -> ControlReply {
+fn grant(
+    holder: Option<&str>,
+    lease_s: Option<f64>,
+    reason: Option<&str>,
+    token: Option<String>,
+) -> ControlReply {
     ControlReply {
         granted: true,
         holder: holder.map(str::to_string),
         lease_s,
         reason: reason.map(str::to_string),
+        token,
     }
 }
 
-fn refuse(holder: Option<String>, reason: &str) -> ControlReply {
+fn refusal(holder: Option<String>, reason: &str) -> ControlReply {
     ControlReply {
         granted: false,
         holder,
         lease_s: None,
         reason: Some(reason.to_string()),
+        token: None,
     }
 }
 
@@ -201,55 +361,145 @@ mod tests {
     const S: u64 = 1_000_000_000;
 
     fn arb() -> Arbiter {
-        Arbiter::new(LeaseLimits::default())
+        let mut a = Arbiter::new(LeaseLimits::default());
+        for id in ["alice", "bob"] {
+            a.operator_present(id);
+        }
+        a
+    }
+
+    fn tok(n: u8) -> ControlToken {
+        ControlToken::from_bytes([n; ControlToken::BYTES])
+    }
+
+    /// Acquires for `who` with token `n`; returns the token handed out.
+    fn acquire(a: &mut Arbiter, now: u64, who: &str, lease: Option<f64>, n: u8) -> Option<ControlToken> {
+        let d = a.request(now, who, ControlAction::Acquire, lease, None, tok(n));
+        d.reply
+            .granted
+            .then(|| ControlToken::parse(d.reply.token.unwrap().as_bytes()).unwrap())
+    }
+
+    fn ask(
+        a: &mut Arbiter,
+        now: u64,
+        who: &str,
+        action: ControlAction,
+        t: Option<&ControlToken>,
+    ) -> Decision {
+        a.request(now, who, action, Some(1.0), t, tok(99))
     }
 
     #[test]
     fn one_holder_at_a_time() {
         let mut a = arb();
-        let (r, _) = a.request(0, "alice", ControlAction::Acquire, Some(1.0));
-        assert!(r.granted);
-        assert_eq!(r.lease_s, Some(1.0));
-        let (r, _) = a.request(S / 2, "bob", ControlAction::Acquire, None);
-        assert!(!r.granted);
-        assert_eq!(r.holder.as_deref(), Some("alice"));
-        assert!(a.allows(S / 2, "alice").is_ok());
+        let t = acquire(&mut a, 0, "alice", Some(1.0), 1).expect("granted");
+        assert_eq!(t, tok(1));
+        let d = a.request(S / 2, "bob", ControlAction::Acquire, None, None, tok(2));
+        assert!(!d.reply.granted);
+        assert_eq!(d.reply.holder.as_deref(), Some("alice"));
+        assert_eq!(d.reply.token, None);
+        assert!(a.allows(S / 2, "alice", Some(&t), true).is_ok());
+        let e = a.allows(S / 2, "bob", None, true).unwrap_err();
         assert_eq!(
-            a.allows(S / 2, "bob").unwrap_err().holder.as_deref(),
-            Some("alice")
+            (e.holder.as_deref(), e.reason),
+            (Some("alice"), Reason::RejectedNotInControl)
         );
+    }
+
+    #[test]
+    fn only_the_session_with_the_token_is_the_holder() {
+        let mut a = arb();
+        let t = acquire(&mut a, 0, "alice", Some(1.0), 1).unwrap();
+        // Another session writing alice's id: no token, or a wrong one.
+        for wrong in [None, Some(&tok(7))] {
+            assert_eq!(
+                a.allows(1, "alice", wrong, true).unwrap_err().reason,
+                Reason::NotTheHolderSession
+            );
+            for action in [
+                ControlAction::Acquire,
+                ControlAction::Renew,
+                ControlAction::Release,
+            ] {
+                let d = ask(&mut a, 1, "alice", action, wrong);
+                assert!(!d.reply.granted, "{action:?}");
+                assert_eq!(d.refused, Some(Reason::NotTheHolderSession), "{action:?}");
+                assert_eq!(d.reply.token, None);
+            }
+        }
+        assert_eq!(a.holder(), Some("alice"));
+        // The holder's own session: renew, acquire again (same token), release.
+        assert!(
+            ask(&mut a, 2, "alice", ControlAction::Renew, Some(&t))
+                .reply
+                .granted
+        );
+        let d = ask(&mut a, 3, "alice", ControlAction::Acquire, Some(&t));
+        assert_eq!(d.reply.token, Some(t.to_hex()));
+        assert!(
+            ask(&mut a, 4, "alice", ControlAction::Release, Some(&t))
+                .reply
+                .granted
+        );
+        assert_eq!(a.holder(), None);
+        // The released token is worth nothing, even for the same id later.
+        let t2 = acquire(&mut a, 5, "alice", None, 3).unwrap();
+        assert_ne!(t2, t);
+        assert_eq!(
+            a.allows(6, "alice", Some(&t), true).unwrap_err().reason,
+            Reason::NotTheHolderSession
+        );
+    }
+
+    #[test]
+    fn acquire_needs_the_liveliness_token() {
+        let mut a = arb();
+        let d = a.request(0, "ghost", ControlAction::Acquire, None, None, tok(1));
+        assert!(!d.reply.granted);
+        assert_eq!(d.refused, Some(Reason::NotTheHolderSession));
+        a.operator_present("ghost");
+        assert!(acquire(&mut a, 0, "ghost", None, 1).is_some());
+        assert_eq!(a.operator_gone("ghost").unwrap().why, LostWhy::LivelinessLost);
+        assert!(acquire(&mut a, 1, "ghost", None, 2).is_none(), "gone again");
     }
 
     #[test]
     fn lease_lapses_unless_renewed() {
         let mut a = arb();
-        a.request(0, "alice", ControlAction::Acquire, Some(1.0));
+        let t = acquire(&mut a, 0, "alice", Some(1.0), 1).unwrap();
         assert!(a.expire(S / 2).is_none());
-        let (r, _) = a.request(S * 9 / 10, "alice", ControlAction::Renew, Some(1.0));
-        assert!(r.granted);
+        assert!(
+            ask(&mut a, S * 9 / 10, "alice", ControlAction::Renew, Some(&t))
+                .reply
+                .granted
+        );
         assert!(a.expire(S * 3 / 2).is_none(), "renewed until 1.9 s");
-        assert!(a.allows(S * 19 / 10, "alice").is_err(), "not allowed once lapsed");
+        assert!(
+            a.allows(S * 19 / 10, "alice", Some(&t), true).is_err(),
+            "not allowed once lapsed"
+        );
         let lost = a.expire(S * 2).expect("lapsed");
         assert_eq!(lost.why, LostWhy::LeaseLapsed);
         assert_eq!(a.holder(), None);
-        let (r, _) = a.request(S * 2, "alice", ControlAction::Renew, None);
-        assert!(!r.granted, "renew after losing control is refused");
+        let d = ask(&mut a, S * 2, "alice", ControlAction::Renew, Some(&t));
+        assert!(!d.reply.granted, "renew after losing control is refused");
     }
 
     #[test]
     fn a_lapsed_holder_does_not_block_others() {
         let mut a = arb();
-        a.request(0, "alice", ControlAction::Acquire, Some(0.5));
-        let (r, lost) = a.request(S, "bob", ControlAction::Acquire, None);
-        assert!(r.granted);
-        assert_eq!(lost.map(|l| l.operator).as_deref(), Some("alice"));
+        acquire(&mut a, 0, "alice", Some(0.5), 1).unwrap();
+        let d = a.request(S, "bob", ControlAction::Acquire, None, None, tok(2));
+        assert!(d.reply.granted);
+        assert_eq!(d.lost.map(|l| l.operator).as_deref(), Some("alice"));
         assert_eq!(a.holder(), Some("bob"));
     }
 
     #[test]
     fn liveliness_loss_frees_control_only_for_the_holder() {
         let mut a = arb();
-        a.request(0, "alice", ControlAction::Acquire, None);
+        acquire(&mut a, 0, "alice", None, 1).unwrap();
         assert!(a.operator_gone("bob").is_none());
         assert_eq!(a.operator_gone("alice").unwrap().why, LostWhy::LivelinessLost);
         assert_eq!(a.holder(), None);
@@ -258,20 +508,51 @@ mod tests {
     #[test]
     fn release_only_by_the_holder() {
         let mut a = arb();
-        a.request(0, "alice", ControlAction::Acquire, None);
-        assert!(!a.request(1, "bob", ControlAction::Release, None).0.granted);
-        assert!(a.request(2, "alice", ControlAction::Release, None).0.granted);
+        let t = acquire(&mut a, 0, "alice", None, 1).unwrap();
+        let d = ask(&mut a, 1, "bob", ControlAction::Release, None);
+        assert_eq!(
+            (d.reply.granted, d.refused),
+            (false, Some(Reason::RejectedNotInControl))
+        );
+        assert!(
+            ask(&mut a, 2, "alice", ControlAction::Release, Some(&t))
+                .reply
+                .granted
+        );
         assert_eq!(a.holder(), None);
+    }
+
+    #[test]
+    fn a_watchdog_stop_needs_a_renew() {
+        let mut a = arb();
+        assert!(!a.watchdog_stopped(), "nobody to flag");
+        let t = acquire(&mut a, 0, "alice", Some(2.0), 1).unwrap();
+        assert!(a.watchdog_stopped());
+        assert_eq!(
+            a.allows(1, "alice", Some(&t), true).unwrap_err().reason,
+            Reason::CommandTimeout
+        );
+        assert!(
+            a.allows(1, "alice", Some(&t), false).is_ok(),
+            "hold and reset are not motion"
+        );
+        assert!(
+            ask(&mut a, 2, "alice", ControlAction::Renew, Some(&t))
+                .reply
+                .granted
+        );
+        assert!(a.allows(3, "alice", Some(&t), true).is_ok());
     }
 
     #[test]
     fn lease_is_clamped() {
         let mut a = arb();
-        let (r, _) = a.request(0, "alice", ControlAction::Acquire, Some(1e6));
-        assert_eq!(r.lease_s, Some(30.0));
-        let (r, _) = a.request(0, "alice", ControlAction::Renew, Some(0.0));
-        assert_eq!(r.lease_s, Some(0.2));
-        let (r, _) = a.request(0, "alice", ControlAction::Renew, Some(f64::NAN));
-        assert_eq!(r.lease_s, Some(2.0));
+        let t = acquire(&mut a, 0, "alice", Some(1e6), 1).unwrap();
+        let d = a.request(0, "alice", ControlAction::Renew, Some(1e6), Some(&t), tok(9));
+        assert_eq!(d.reply.lease_s, Some(LeaseLimits::MAX_S));
+        let d = a.request(0, "alice", ControlAction::Renew, Some(0.0), Some(&t), tok(9));
+        assert_eq!(d.reply.lease_s, Some(0.2));
+        let d = a.request(0, "alice", ControlAction::Renew, Some(f64::NAN), Some(&t), tok(9));
+        assert_eq!(d.reply.lease_s, Some(2.0));
     }
 }

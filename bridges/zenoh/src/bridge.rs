@@ -15,12 +15,12 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use cdpr_json::{
-    encode, BridgeCounters, ConfigReply, ControlRequest, ErrorReply, EventJson, PoseCheckRequest,
-    StatusReply, TelemetryJson, TensionsJson,
+    encode, BridgeCounters, ConfigReply, ControlAction, ControlReply, ControlRequest, CoreLink, ErrorReply,
+    PoseCheckRequest, StatusReply, TelemetryJson, TensionsJson,
 };
 use cdpr_model::tension::TensionSolver;
 use cdpr_model::Robot;
-use cdpr_msgs::{Event, EventKind, OperatorCommand, Reason, ServiceNames, Telemetry};
+use cdpr_msgs::{CommandLimits, Event, EventKind, OperatorCommand, Reason, ServiceNames, Telemetry};
 use cdpr_rt::ipc::{ClientPorts, Config as IceoryxConfig, IpcError};
 use zenoh::bytes::Encoding;
 use zenoh::qos::CongestionControl;
@@ -30,8 +30,16 @@ use zenoh::{Session, Wait};
 
 use crate::arbiter::LeaseLimits;
 use crate::check::check_pose;
-use crate::ingress::{lost_message, Ingress, Rejected};
+use crate::ingress::{Accepted, Ingress};
 use crate::keys::Keys;
+use crate::token::ControlToken;
+
+mod announce;
+
+/// How long the bridge waits for telemetry before it declares the core lost (the core
+/// publishes every tick, 1 ms): a dead or hung core is announced, reported by `status` and
+/// no command but e-stop is forwarded, within this bound plus one bridge cycle.
+pub const CORE_TIMEOUT: Duration = Duration::from_millis(100);
 
 /// How the bridge runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,6 +49,8 @@ pub struct BridgeOptions {
     pub lease: LeaseLimits,
     /// The bridge loop's cycle: how long a command waits at most before it is forwarded.
     pub cycle: Duration,
+    /// No telemetry for this long: the core is lost (see [`CORE_TIMEOUT`], the default).
+    pub core_timeout: Duration,
 }
 
 impl Default for BridgeOptions {
@@ -49,6 +59,7 @@ impl Default for BridgeOptions {
             state_rate_hz: 100.0,
             lease: LeaseLimits::default(),
             cycle: Duration::from_millis(1),
+            core_timeout: CORE_TIMEOUT,
         }
     }
 }
@@ -85,6 +96,7 @@ struct Context {
     robot: Robot,
     robot_toml: String,
     check: Mutex<TensionSolver>,
+    limits: CommandLimits,
     min_margin: f64,
     event_sequence: AtomicU32,
 }
@@ -98,44 +110,11 @@ impl Context {
         // A panic in another callback must not stop e-stops from being forwarded.
         self.shared.lock().unwrap_or_else(|p| p.into_inner())
     }
+}
 
-    fn publish_event(&self, mut e: Event, field: Option<String>, message: Option<String>) {
-        e.sequence = self
-            .event_sequence
-            .fetch_add(1, Ordering::Relaxed)
-            .wrapping_add(1);
-        e.timestamp_ns = self.now_ns();
-        let mut json = EventJson::from(&e);
-        if field.is_some() {
-            json.field = field;
-        }
-        json.message = message;
-        put(&self.session, &self.keys.events(), encode(&json));
-        self.lock().ingress.counters.events_published += 1;
-    }
-
-    /// A core event, as the core stamped it.
-    fn forward_event(&self, e: &Event) {
-        put(&self.session, &self.keys.events(), encode(&EventJson::from(e)));
-        self.lock().ingress.counters.events_published += 1;
-    }
-
-    fn publish_rejection(&self, r: &Rejected) {
-        tracing::debug!(kind = ?r.kind, field = %r.field, reason = %r.reason, "command rejected");
-        let mut e = Event::new(EventKind::CommandRejected, r.reason, 0, 0);
-        if let Some(op) = r.operator.as_deref() {
-            if let Ok(c) = OperatorCommand::new(op, 0, 0) {
-                e.source_id = c.source_id;
-            }
-        }
-        e.command_sequence = r.seq.unwrap_or(0);
-        self.publish_event(e, Some(r.field.clone()), Some(r.message.clone()));
-    }
-
-    fn publish_lost(&self, l: &crate::arbiter::Lost) {
-        let e = Event::new(EventKind::ControlChanged, Reason::OperatorRequest, 0, 0);
-        self.publish_event(e, None, Some(lost_message(l)));
-    }
+/// The control token in a sample's or query's attachment, if it holds one.
+fn attached_token(a: Option<&zenoh::bytes::ZBytes>) -> Option<ControlToken> {
+    a.and_then(|b| ControlToken::parse(&b.to_bytes()))
 }
 
 fn put(session: &Session, key: &str, bytes: Vec<u8>) {
@@ -190,6 +169,16 @@ pub fn run_bridge(
             "state rate {rate} Hz must be a positive number"
         )));
     }
+    let max = options.lease.max_s;
+    if !(max > 0.0 && max <= LeaseLimits::MAX_S) {
+        return Err(BridgeError::Options(format!(
+            "longest lease {max} s must be in (0, {}] s: a frozen operator keeps control that long",
+            LeaseLimits::MAX_S
+        )));
+    }
+    if options.core_timeout.is_zero() {
+        return Err(BridgeError::Options("the core timeout must not be zero".into()));
+    }
     let node = cdpr_rt::ipc::node("cdpr-bridge", iceoryx)?;
     let ports = ClientPorts::open(&node, names)?;
     let session = zenoh::open(zenoh_config)
@@ -215,6 +204,7 @@ pub fn run_bridge(
         robot: robot.clone(),
         robot_toml: robot_toml.to_string(),
         check: Mutex::new(TensionSolver::new(robot)),
+        limits: tick.command_limits,
         min_margin: tick.safety.min_margin,
         event_sequence: AtomicU32::new(0),
         kick,
@@ -234,11 +224,15 @@ pub fn run_bridge(
                 return;
             };
             let bytes = sample.payload().to_bytes();
+            let token = attached_token(sample.attachment());
             let now = c.now_ns();
-            let r = c.lock().ingress.on_command(kind, &bytes, now);
+            let r = c.lock().ingress.on_command(kind, &bytes, token.as_ref(), now);
             match r {
-                Ok(()) => {
+                Ok(accepted) => {
                     let _ = c.kick.try_send(());
+                    if let Accepted::EstopDespite(r) = accepted {
+                        c.publish_estop_despite(&r);
+                    }
                 }
                 Err(r) => c.publish_rejection(&r),
             }
@@ -250,17 +244,36 @@ pub fn run_bridge(
     let _control = session
         .declare_queryable(keys.control())
         .callback(move |q| {
-            let req: ControlRequest = match cdpr_json::decode(&query_bytes(&q)) {
+            let req = match ControlRequest::decode(&query_bytes(&q)) {
                 Ok(r) => r,
                 Err(e) => return reply_error(&q, &e),
             };
+            let token = attached_token(q.attachment());
+            let fresh = match ControlToken::random() {
+                Ok(t) => t,
+                Err(e) => {
+                    tracing::error!(error = %e, "no control token can be drawn: control refused");
+                    let refused = ControlReply {
+                        granted: false,
+                        holder: None,
+                        lease_s: None,
+                        reason: Some(format!("the bridge cannot draw a control token: {e}")),
+                        token: None,
+                    };
+                    return reply_json(&q, encode(&refused));
+                }
+            };
             let now = c.now_ns();
-            let (reply, lost) = c.lock().ingress.on_control(&req, now);
+            let d = c.lock().ingress.on_control(&req, token.as_ref(), fresh, now);
+            let reply = d.reply;
             reply_json(&q, encode(&reply));
-            if let Some(l) = lost {
+            if let Some(l) = d.lost {
                 c.publish_lost(&l);
             }
-            if reply.granted {
+            if d.refused == Some(Reason::NotTheHolderSession) {
+                c.publish_control_refusal(&req, &reply, Reason::NotTheHolderSession);
+            }
+            if reply.granted && req.action != ControlAction::Renew {
                 let mut e = Event::new(EventKind::ControlChanged, Reason::OperatorRequest, 0, 0);
                 if let Ok(cmd) = OperatorCommand::new(&req.operator, 0, 0) {
                     e.source_id = cmd.source_id;
@@ -311,7 +324,7 @@ pub fn run_bridge(
             };
             let reply = {
                 let mut solver = c.check.lock().unwrap_or_else(|p| p.into_inner());
-                check_pose(&c.robot, &mut solver, c.min_margin, &req)
+                check_pose(&c.robot, &mut solver, &c.limits, c.min_margin, &req)
             };
             reply_json(&q, encode(&reply));
         })
@@ -326,8 +339,19 @@ pub fn run_bridge(
         .callback(move |sample| {
             let key = sample.key_expr().as_str();
             let Some(id) = c.keys.operator_id(key) else { return };
+            if OperatorCommand::new(id, 0, 0).is_err() {
+                // An id no command could carry: it can never be granted control.
+                tracing::warn!(
+                    operator = id,
+                    "liveliness token with an invalid operator id ignored"
+                );
+                return;
+            }
             match sample.kind() {
-                SampleKind::Put => tracing::info!(operator = id, "operator present"),
+                SampleKind::Put => {
+                    tracing::info!(operator = id, "operator present");
+                    c.lock().ingress.operator_present(id);
+                }
                 SampleKind::Delete => {
                     tracing::info!(operator = id, "operator gone");
                     let now = c.now_ns();
@@ -357,18 +381,25 @@ impl Context {
     fn status(&self) -> StatusReply {
         let now = self.now_ns();
         let s = self.lock();
-        let t = s.latest.as_ref();
+        let core = s.ingress.core();
+        // A lost core's last sample says nothing about the robot now: never report it.
+        let t = s.latest.as_ref().filter(|_| core == CoreLink::Live);
+        let reason = match core {
+            CoreLink::Lost => Some(Reason::CoreLost.as_str().to_string()),
+            _ => t.and_then(|t| t.reason().ok()).map(|x| x.as_str().to_string()),
+        };
         StatusReply {
             robot: self.keys.robot().to_string(),
             bridge_version: env!("CARGO_PKG_VERSION").to_string(),
+            core,
             safety_state: t
                 .and_then(|t| t.safety_state().ok())
                 .map(|x| x.as_str().to_string()),
-            reason: t.and_then(|t| t.reason().ok()).map(|x| x.as_str().to_string()),
+            reason,
             holder: s.ingress.arbiter.holder().map(str::to_string),
             lease_remaining_s: s.ingress.arbiter.remaining_s(now),
             telemetry_age_s: s.latest_at.map(|at| at.elapsed().as_secs_f64()),
-            playback: t.is_some_and(|t| t.has(Telemetry::PLAYBACK)),
+            playback: s.latest.as_ref().is_some_and(|t| t.has(Telemetry::PLAYBACK)),
             counters: s.ingress.counters.clone(),
         }
     }
@@ -395,17 +426,40 @@ fn bridge_loop(
         while let Some(e) = ports.receive_event()? {
             events.push(e);
         }
-        let lost = {
+        let (lost, core_change, must_renew) = {
             let mut s = ctx.lock();
+            let mut must_renew = None;
             if fresh {
                 s.latest = latest;
                 s.latest_at = Some(Instant::now());
                 s.ingress.counters.telemetry_received += 1;
+                if let Some(t) = latest.as_ref() {
+                    if s.ingress.on_telemetry(t.reason().ok(), t.mode().ok()) {
+                        must_renew = s.ingress.arbiter.holder().map(str::to_string);
+                    }
+                }
             }
+            let link = match s.latest_at {
+                Some(at) if at.elapsed() <= options.core_timeout => CoreLink::Live,
+                Some(_) => CoreLink::Lost,
+                None => CoreLink::Waiting,
+            };
+            let core_change = s.ingress.set_core(link).map(|was| (was, link));
             let lost = s.ingress.tick(now);
             s.ingress.drain(&mut outgoing);
-            lost
+            (lost, core_change, must_renew)
         };
+        if let Some((was, link)) = core_change {
+            ctx.publish_core(was, link, options.core_timeout);
+        }
+        if let Some(op) = must_renew {
+            let msg = format!(
+                "`{op}` stopped sending: the command watchdog stopped the robot; renew control before moving again"
+            );
+            tracing::warn!("{msg}");
+            let e = Event::new(EventKind::ControlChanged, Reason::CommandTimeout, 0, 0);
+            ctx.publish_event(e, None, Some(msg));
+        }
         for c in outgoing.drain(..) {
             ports.send_command(&c)?;
         }

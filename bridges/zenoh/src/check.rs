@@ -7,11 +7,35 @@
 use cdpr_json::{PoseCheckReply, PoseCheckRequest};
 use cdpr_model::tension::{Method, Mode, TensionSolver};
 use cdpr_model::{Pose, Robot, Vector3};
+use cdpr_msgs::{CommandLimits, OperatorCommand, Rejection};
 
-/// Checks `req` against `robot`, keeping at least `min_margin` newtons of capacity margin.
+use crate::ingress::BRIDGE_SOURCE;
+
+/// Validates a pose exactly as a put on `cmd/pose` is validated: the same
+/// [`OperatorCommand::validate`] with the same limits (box, unit quaternion within the
+/// tolerance, finite numbers), so a pose `check` calls reachable is one `cmd/pose` accepts,
+/// and `[0,0,0,0]` or `[1e308,0,0,0]` are refused by both. Field names are the command's
+/// (`plate_orientation`, `plate_position[i]`).
+pub fn validate_pose(
+    limits: &CommandLimits,
+    position: [f64; 3],
+    orientation: Option<[f64; 4]>,
+) -> Result<(), Rejection> {
+    // Any accepted duration: only the pose is in question.
+    let duration = limits.min_duration_s.max(1.0).min(limits.max_duration_s);
+    OperatorCommand::new(BRIDGE_SOURCE, 0, 0)
+        .expect("`bridge` is a valid source id")
+        .pose_target(position, orientation, None, duration)
+        .validate(limits)
+}
+
+/// Checks `req` against `robot`: first [`validate_pose`] (what `cmd/pose` would refuse is
+/// not reachable, whatever the model says), then the model, keeping at least `min_margin`
+/// newtons of capacity margin.
 pub fn check_pose(
     robot: &Robot,
     solver: &mut TensionSolver,
+    limits: &CommandLimits,
     min_margin: f64,
     req: &PoseCheckRequest,
 ) -> PoseCheckReply {
@@ -29,6 +53,18 @@ pub fn check_pose(
         tensions: None,
         reason: None,
     };
+    if let Err(r) = validate_pose(limits, req.position, req.orientation) {
+        // The request calls the plate orientation `orientation`.
+        let field = r.field.replace("plate_orientation", "orientation");
+        let field = field.replace("plate_position", "position");
+        let what = format!("{field} is {}: cmd/pose would refuse it", r.reason);
+        reply.reason = Some(if field.starts_with("position") {
+            format!("outside the workspace box of the robot config ({what})")
+        } else {
+            what
+        });
+        return reply;
+    }
     let eval = match robot.eval(&Pose { p, r }, &Vector3::zeros()) {
         Ok(e) => e,
         Err(e) => {
@@ -65,14 +101,44 @@ pub fn check_pose(
 mod tests {
     use super::*;
 
+    fn limits(robot: &Robot) -> CommandLimits {
+        cdpr_rt::TickConfig::for_robot(robot, 1000.0).command_limits
+    }
+
+    #[test]
+    fn quaternions_cmd_pose_refuses_are_not_reachable() {
+        let robot = Robot::default_robot();
+        let mut s = TensionSolver::new(&robot);
+        let l = limits(&robot);
+        let c = (robot.workspace_min + robot.workspace_max) * 0.5;
+        for q in [[0.0, 0.0, 0.0, 0.0], [1e308, 0.0, 0.0, 0.0], [2.0, 0.0, 0.0, 0.0]] {
+            assert!(validate_pose(&l, c.into(), Some(q)).is_err(), "{q:?}");
+            let r = check_pose(
+                &robot,
+                &mut s,
+                &l,
+                0.5,
+                &PoseCheckRequest {
+                    position: c.into(),
+                    orientation: Some(q),
+                },
+            );
+            assert!(!r.reachable, "{q:?}: {r:?}");
+            assert!(r.reason.unwrap().contains("orientation"), "{q:?}");
+        }
+        assert!(validate_pose(&l, c.into(), Some([1.0, 0.0, 0.0, 0.0])).is_ok());
+    }
+
     #[test]
     fn centre_is_reachable_and_outside_is_not() {
         let robot = Robot::default_robot();
         let mut s = TensionSolver::new(&robot);
+        let l = limits(&robot);
         let c = (robot.workspace_min + robot.workspace_max) * 0.5;
         let ok = check_pose(
             &robot,
             &mut s,
+            &l,
             0.5,
             &PoseCheckRequest {
                 position: c.into(),
@@ -89,6 +155,7 @@ mod tests {
         let bad = check_pose(
             &robot,
             &mut s,
+            &l,
             0.5,
             &PoseCheckRequest {
                 position: far.into(),

@@ -1,9 +1,13 @@
 //! The operator side of the remote API, for `cdpr teleop`, the TUI and tests: one Zenoh
 //! session, an optional operator identity (its liveliness token), typed queries and
 //! commands. Python operators do the same with `eclipse-zenoh` (`examples/python/`).
+//!
+//! Control is bound to the session by a token (`docs/security.md`): the client keeps the
+//! token a granted acquire returns and attaches it to every command and control query it
+//! sends, so callers never see it; releasing or losing control forgets it.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -21,9 +25,13 @@ use zenoh::sample::Sample;
 use zenoh::{Session, Wait};
 
 use crate::keys::Keys;
+use crate::token::ControlToken;
 
 /// How long a query waits for the bridge by default.
 pub const QUERY_TIMEOUT: Duration = Duration::from_secs(3);
+
+/// How long [`Client::acquire`] retries a refusal that names no holder.
+pub const ACQUIRE_PATIENCE: Duration = Duration::from_secs(2);
 
 /// What can go wrong talking to a robot.
 #[derive(Debug, thiserror::Error)]
@@ -48,6 +56,8 @@ pub struct Client {
     keys: Keys,
     operator: Option<String>,
     _token: Option<LivelinessToken>,
+    /// The control token of the control this session holds, if any.
+    control: Mutex<Option<ControlToken>>,
 }
 
 impl Client {
@@ -78,6 +88,7 @@ impl Client {
             keys,
             operator: operator.map(str::to_string),
             _token: token,
+            control: Mutex::new(None),
         })
     }
 
@@ -94,6 +105,17 @@ impl Client {
         self.operator.as_deref().unwrap_or("")
     }
 
+    /// The control token this client holds (`None` without control). Exposed for tests
+    /// and tools that speak the wire protocol themselves.
+    pub fn control_token(&self) -> Option<ControlToken> {
+        self.control.lock().unwrap_or_else(|p| p.into_inner()).clone()
+    }
+
+    /// The attachment that proves this session holds control: the token's hex text.
+    fn attachment(&self) -> Option<Vec<u8>> {
+        self.control_token().map(|t| t.to_hex().into_bytes())
+    }
+
     fn query<Req: Serialize, Resp: DeserializeOwned>(
         &self,
         key: &str,
@@ -102,6 +124,9 @@ impl Client {
         let mut get = self.session.get(key).timeout(QUERY_TIMEOUT);
         if let Some(r) = req {
             get = get.payload(encode(r)).encoding(Encoding::APPLICATION_JSON);
+        }
+        if let Some(a) = self.attachment().filter(|_| key == self.keys.control()) {
+            get = get.attachment(a);
         }
         let replies = get.wait().map_err(|e| zerr(key, e))?;
         let reply = replies
@@ -136,14 +161,33 @@ impl Client {
         }
     }
 
-    /// Acquire, renew or release control for this client's operator.
+    /// Acquire, renew or release control for this client's operator. A granted acquire's
+    /// token is kept (and sent with every later command and control query); a granted
+    /// release or a refused renew forgets it.
     pub fn control(&self, action: ControlAction, lease_s: Option<f64>) -> Result<ControlReply, ClientError> {
         let req = ControlRequest {
             operator: self.operator().to_string(),
             action,
             lease_s,
         };
-        self.query(&self.keys.control(), Some(&req))
+        let reply: ControlReply = self.query(&self.keys.control(), Some(&req))?;
+        let mut held = self.control.lock().unwrap_or_else(|p| p.into_inner());
+        match (action, reply.granted) {
+            (ControlAction::Acquire, true) => {
+                if let Some(t) = reply
+                    .token
+                    .as_deref()
+                    .and_then(|t| ControlToken::parse(t.as_bytes()))
+                {
+                    *held = Some(t);
+                }
+            }
+            (ControlAction::Release, true) => *held = None,
+            // Refused while still the holder (the core was lost for a moment): keep it.
+            (ControlAction::Renew, false) if reply.holder.as_deref() != Some(self.operator()) => *held = None,
+            _ => {}
+        }
+        Ok(reply)
     }
 
     pub fn status(&self) -> Result<StatusReply, ClientError> {
@@ -164,14 +208,15 @@ impl Client {
         self.put_raw(kind, encode(payload))
     }
 
-    /// Puts raw bytes on a command key (tests use it to send garbage).
+    /// Puts raw bytes on a command key (tests use it to send garbage), with this
+    /// session's control token attached when it holds control.
     pub fn put_raw(&self, kind: CommandKind, bytes: Vec<u8>) -> Result<(), ClientError> {
         let key = self.keys.command(kind);
-        self.session
-            .put(&key, bytes)
-            .encoding(Encoding::APPLICATION_JSON)
-            .wait()
-            .map_err(|e| zerr(&key, e))
+        let mut put = self.session.put(&key, bytes).encoding(Encoding::APPLICATION_JSON);
+        if let Some(a) = self.attachment() {
+            put = put.attachment(a);
+        }
+        put.wait().map_err(|e| zerr(&key, e))
     }
 
     /// Velocity teleop: plate linear velocity and sphere angular velocity (F0).
@@ -232,11 +277,28 @@ impl Client {
         Ok(Stream::new(self.subscribe(self.keys.events())?))
     }
 
+    /// Acquires control, retrying for up to [`ACQUIRE_PATIENCE`] while the refusal names no
+    /// holder: right after [`Self::connect`] the bridge may not have seen this session's
+    /// liveliness token yet, or (right after the robot started) any telemetry. A refusal
+    /// because someone else holds control is returned at once.
+    pub fn acquire(&self, lease_s: f64) -> Result<ControlReply, ClientError> {
+        let end = std::time::Instant::now() + ACQUIRE_PATIENCE;
+        loop {
+            let r = self.control(ControlAction::Acquire, Some(lease_s))?;
+            if r.granted || r.holder.is_some() || std::time::Instant::now() >= end {
+                return Ok(r);
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
     /// Keeps control: renews the lease every third of it from a background thread until
     /// the returned guard is dropped (which releases control). Stops renewing, and says
-    /// so in the log, if a renewal is refused.
+    /// so in the log, once a renewal is refused because this session no longer holds
+    /// control; a refusal while it still does (the bridge lost the core for a moment) is
+    /// retried at the next period.
     pub fn keep_control(self: &Arc<Self>, lease_s: f64) -> Result<ControlGuard, ClientError> {
-        let r = self.control(ControlAction::Acquire, Some(lease_s))?;
+        let r = self.acquire(lease_s)?;
         if !r.granted {
             return Err(ClientError::Refused {
                 key: self.keys.control(),
@@ -255,6 +317,9 @@ impl Client {
                 }
                 match c.control(ControlAction::Renew, Some(lease)) {
                     Ok(r) if r.granted => {}
+                    Ok(r) if c.control_token().is_some() => {
+                        tracing::warn!(reason = ?r.reason, "control renewal refused; still the holder, retrying");
+                    }
                     Ok(r) => {
                         tracing::warn!(reason = ?r.reason, "control renewal refused");
                         break;

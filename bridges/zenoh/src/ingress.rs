@@ -12,16 +12,18 @@
 use std::collections::VecDeque;
 
 use cdpr_json::{
-    BridgeCounters, CommandKind, ControlAction, ControlReply, ControlRequest, DecodeError, OperatorRequest,
+    BridgeCounters, CommandKind, ControlAction, ControlRequest, CoreLink, DecodeError, OperatorRequest,
 };
 use cdpr_msgs::{CommandLimits, CommandMode, OperatorCommand, Reason};
 
-use crate::arbiter::{Arbiter, LeaseLimits, Lost, LostWhy};
+use crate::arbiter::{Arbiter, Decision, LeaseLimits, Lost, LostWhy};
+use crate::token::ControlToken;
 
 /// Most commands queued between two bridge cycles (the core's command buffer holds 32).
 pub const QUEUE_CAPACITY: usize = 16;
 
-/// The source id of commands the bridge itself issues (the stop when control is lost).
+/// The source id of commands the bridge itself issues (the stop when control is lost, an
+/// e-stop whose payload named no valid operator).
 pub const BRIDGE_SOURCE: &str = "bridge";
 
 /// A command that was not forwarded, and why: becomes a `command_rejected` event.
@@ -35,6 +37,16 @@ pub struct Rejected {
     pub message: String,
 }
 
+/// A command that was queued.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Accepted {
+    /// As sent.
+    Queued,
+    /// An e-stop whose payload was invalid: obeyed all the same (an e-stop must never fail
+    /// because of what it carries), and the problem announced.
+    EstopDespite(Rejected),
+}
+
 /// The bridge's command state.
 #[derive(Debug)]
 pub struct Ingress {
@@ -43,6 +55,10 @@ pub struct Ingress {
     pub counters: BridgeCounters,
     queue: VecDeque<(CommandKind, OperatorCommand)>,
     sequence: u32,
+    core: CoreLink,
+    /// Whether the last telemetry sample reported a command-watchdog stop (edge detection:
+    /// the reason stays `command_timeout` for as long as the robot rests).
+    watchdog_seen: bool,
 }
 
 impl Ingress {
@@ -56,6 +72,8 @@ impl Ingress {
             counters: BridgeCounters::default(),
             queue: VecDeque::with_capacity(QUEUE_CAPACITY + 1),
             sequence: first_sequence,
+            core: CoreLink::Waiting,
+            watchdog_seen: false,
         }
     }
 
@@ -64,12 +82,45 @@ impl Ingress {
         self.sequence
     }
 
-    /// One put on `cdpr/<robot>/cmd/<kind>`.
-    pub fn on_command(&mut self, kind: CommandKind, bytes: &[u8], now_ns: u64) -> Result<(), Rejected> {
+    /// Whether the bridge hears the core.
+    pub fn core(&self) -> CoreLink {
+        self.core
+    }
+
+    /// Sets the core link; returns the previous state when it changed.
+    pub fn set_core(&mut self, link: CoreLink) -> Option<CoreLink> {
+        let was = std::mem::replace(&mut self.core, link);
+        (was != link).then_some(was)
+    }
+
+    /// One telemetry sample's safety reason and mode. On the edge into a command-watchdog
+    /// stop of a motion (not of a hold: an operator who sent hold and went quiet is not a
+    /// frozen one), the holder must renew before its next motion command is forwarded.
+    /// Returns whether a holder was flagged.
+    pub fn on_telemetry(&mut self, reason: Option<Reason>, mode: Option<CommandMode>) -> bool {
+        let watchdog = reason == Some(Reason::CommandTimeout);
+        let edge = watchdog && !self.watchdog_seen;
+        self.watchdog_seen = watchdog;
+        edge && mode != Some(CommandMode::Hold) && self.arbiter.watchdog_stopped()
+    }
+
+    /// One put on `cdpr/<robot>/cmd/<kind>`, whose attachment was `token` (if it parsed as
+    /// one).
+    pub fn on_command(
+        &mut self,
+        kind: CommandKind,
+        bytes: &[u8],
+        token: Option<&ControlToken>,
+        now_ns: u64,
+    ) -> Result<Accepted, Rejected> {
+        if kind == CommandKind::Estop {
+            return Ok(self.on_estop(bytes, now_ns));
+        }
         let req = match OperatorRequest::decode(kind, bytes) {
             Ok(r) => r,
             Err(e) => {
                 self.counters.invalid_payloads += 1;
+                self.counters.commands_rejected += 1;
                 return Err(decode_rejection(kind, None, None, &e));
             }
         };
@@ -87,19 +138,31 @@ impl Ingress {
             Ok(c) => c,
             Err(e) => {
                 self.counters.invalid_payloads += 1;
+                self.counters.commands_rejected += 1;
                 return Err(decode_rejection(kind, Some(operator.clone()), req.seq(), &e));
             }
         };
-        if kind != CommandKind::Estop {
-            if let Err(n) = self.arbiter.allows(now_ns, &operator) {
-                self.counters.not_in_control += 1;
-                self.counters.commands_rejected += 1;
-                let who = match n.holder {
-                    Some(h) => format!("control is held by `{h}`"),
-                    None => "nobody holds control: acquire it first (query cdpr/<robot>/control)".to_string(),
-                };
-                return Err(rejected("operator", Reason::RejectedNotInControl, who));
+        if self.core != CoreLink::Live {
+            self.counters.refused_core_lost += 1;
+            self.counters.commands_rejected += 1;
+            let why = format!(
+                "the bridge hears no core ({}): nothing is forwarded",
+                self.core.as_str()
+            );
+            return Err(rejected("", Reason::CoreLost, why));
+        }
+        let motion = matches!(
+            kind,
+            CommandKind::Velocity | CommandKind::Pose | CommandKind::Trajectory
+        );
+        if let Err(n) = self.arbiter.allows(now_ns, &operator, token, motion) {
+            self.counters.commands_rejected += 1;
+            match n.reason {
+                Reason::NotTheHolderSession => self.counters.not_the_holder_session += 1,
+                Reason::RejectedNotInControl => self.counters.not_in_control += 1,
+                _ => {}
             }
+            return Err(rejected("operator", n.reason, n.message));
         }
         if let Err(r) = cmd.validate(&self.limits) {
             self.counters.commands_rejected += 1;
@@ -111,7 +174,36 @@ impl Ingress {
         }
         cmd.sequence = self.next_sequence();
         self.push(kind, cmd);
-        Ok(())
+        Ok(Accepted::Queued)
+    }
+
+    /// A put on `cmd/estop`: always an e-stop (category 1: the core's e-stop path), whatever
+    /// the payload, the sender, control or the core link. A valid payload only names the
+    /// source; an invalid one is counted and announced, and the bridge is the source.
+    fn on_estop(&mut self, bytes: &[u8], now_ns: u64) -> Accepted {
+        let kind = CommandKind::Estop;
+        let decoded = OperatorRequest::decode(kind, bytes).and_then(|r| {
+            let seq = r.seq();
+            r.to_command(0, now_ns).map(|c| (c, seq))
+        });
+        let seq = self.next_sequence();
+        let (mut cmd, accepted) = match decoded {
+            Ok((c, _)) => (c, Accepted::Queued),
+            Err(e) => {
+                self.counters.invalid_payloads += 1;
+                self.counters.estops_with_invalid_payload += 1;
+                let mut r = decode_rejection(kind, None, None, &e);
+                r.message = format!("e-stop obeyed although its payload is invalid: {}", r.message);
+                tracing::warn!(field = %r.field, reason = %r.reason, bytes = bytes.len(), "{}", r.message);
+                let c = OperatorCommand::new(BRIDGE_SOURCE, 0, now_ns)
+                    .expect("`bridge` is a valid source id")
+                    .estop();
+                (c, Accepted::EstopDespite(r))
+            }
+        };
+        cmd.sequence = seq;
+        self.push(kind, cmd);
+        accepted
     }
 
     fn push(&mut self, kind: CommandKind, cmd: OperatorCommand) {
@@ -138,16 +230,46 @@ impl Ingress {
         self.queue.push_back((kind, cmd));
     }
 
-    /// A control request (the `control` queryable). Losing control to expiry on the way
-    /// queues the stop, like [`Self::tick`].
-    pub fn on_control(&mut self, req: &ControlRequest, now_ns: u64) -> (ControlReply, Option<Lost>) {
-        let (reply, lost) = self
+    /// A control request (the `control` queryable), with its query's attachment `token`
+    /// and the `fresh` token a granted acquire hands out. While the core is not live,
+    /// acquire and renew are refused ([`Reason::CoreLost`]): nobody may take or keep the
+    /// right to move a robot the bridge cannot see (release stays possible). Losing control
+    /// to expiry on the way queues the stop, like [`Self::tick`].
+    pub fn on_control(
+        &mut self,
+        req: &ControlRequest,
+        token: Option<&ControlToken>,
+        fresh: ControlToken,
+        now_ns: u64,
+    ) -> Decision {
+        if self.core != CoreLink::Live && req.action != ControlAction::Release {
+            self.counters.refused_core_lost += 1;
+            let lost = self.tick(now_ns);
+            return Decision {
+                reply: cdpr_json::ControlReply {
+                    granted: false,
+                    holder: self.arbiter.holder().map(str::to_string),
+                    lease_s: None,
+                    reason: Some(format!(
+                        "refused: the bridge hears no core ({})",
+                        self.core.as_str()
+                    )),
+                    token: None,
+                },
+                lost,
+                refused: Some(Reason::CoreLost),
+            };
+        }
+        let d = self
             .arbiter
-            .request(now_ns, &req.operator, req.action, req.lease_s);
-        if let Some(l) = &lost {
+            .request(now_ns, &req.operator, req.action, req.lease_s, token, fresh);
+        if let Some(l) = &d.lost {
             self.stop_for(l, now_ns);
         }
-        if reply.granted && req.action == ControlAction::Release {
+        if d.refused == Some(Reason::NotTheHolderSession) {
+            self.counters.not_the_holder_session += 1;
+        }
+        if d.reply.granted && req.action == ControlAction::Release {
             // Nobody is in control any more: nothing may keep the robot moving.
             let released = Lost {
                 operator: req.operator.clone(),
@@ -155,7 +277,12 @@ impl Ingress {
             };
             self.stop_for(&released, now_ns);
         }
-        (reply, lost)
+        d
+    }
+
+    /// An operator's liveliness token appeared.
+    pub fn operator_present(&mut self, operator: &str) {
+        self.arbiter.operator_present(operator);
     }
 
     /// Once per bridge cycle: expire the lease; a lapse queues a controlled stop.
@@ -216,7 +343,7 @@ fn decode_rejection(
         operator,
         seq,
         field: e.field.clone(),
-        reason: cdpr_json::reason_for(e.kind),
+        reason: e.reason(),
         message: e.to_string(),
     }
 }

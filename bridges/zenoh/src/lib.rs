@@ -13,9 +13,11 @@ pub mod check;
 pub mod client;
 pub mod ingress;
 pub mod keys;
+pub mod token;
 pub mod zconfig;
 
 pub use bridge::{run_bridge, BridgeError, BridgeOptions};
 pub use client::{Client, ClientError, ControlGuard};
 pub use keys::Keys;
+pub use token::ControlToken;
 pub use zconfig::{Role, ZenohOptions, DEFAULT_ENDPOINT};

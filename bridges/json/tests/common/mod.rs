@@ -115,6 +115,7 @@ pub fn example(name: &str) -> Value {
             holder: Some("bob".into()),
             lease_s: Some(2.5),
             reason: Some("held by bob".into()),
+            token: None,
         }),
         "PoseCheckRequest" => json!({"position": [2.0, 1.0, 2.0], "orientation": [1.0, 0.0, 0.0, 0.0]}),
         "PoseCheckReply" => value(&PoseCheckReply {
@@ -128,6 +129,7 @@ pub fn example(name: &str) -> Value {
         "StatusReply" => value(&StatusReply {
             robot: "creator".into(),
             bridge_version: "0.1.0".into(),
+            core: cdpr_json::CoreLink::Live,
             safety_state: Some("ok".into()),
             reason: Some("none".into()),
             holder: Some("alice".into()),
