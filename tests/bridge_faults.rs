@@ -23,10 +23,9 @@ fn a_killed_core_is_announced_refused_and_its_return_announced() {
     let ep = "tcp/127.0.0.1:18121";
     let mut sys = System::start("faults-core", ep, &[]);
     let alice = operator(ep, Some("alice"));
-    let watcher = operator(ep, None);
-    let state = watcher.state().unwrap();
-    let events = watcher.events().unwrap();
-    state_until(&state, "telemetry", || {}, |t| t.estimate_valid);
+    let w = Watch::new(ep);
+    let (watcher, state, events) = (&w.client, &w.state, &w.events);
+    state_until(state, "telemetry", || {}, |t| t.estimate_valid);
     assert_eq!(watcher.status().unwrap().core, CoreLink::Live);
     let got = wait_for("alice's control", || {
         alice
@@ -37,7 +36,7 @@ fn a_killed_core_is_announced_refused_and_its_return_announced() {
     assert!(got.token.is_some());
 
     sys.core.as_mut().unwrap().stop("KILL");
-    let e = event_until(&events, "core_lost", |e| e.kind == "core_lost");
+    let e = event_until(events, "core_lost", |e| e.kind == "core_lost");
     assert_eq!(e.reason, "core_lost");
     let status = watcher.status().unwrap();
     assert_eq!(status.core, CoreLink::Lost, "{status:?}");
@@ -45,7 +44,7 @@ fn a_killed_core_is_announced_refused_and_its_return_announced() {
     assert_eq!(status.reason.as_deref(), Some("core_lost"), "{status:?}");
 
     alice.velocity([0.1, 0.0, 0.0], [0.0; 3]).unwrap();
-    let e = event_until(&events, "the motion's refusal", |e| e.kind == "command_rejected");
+    let e = event_until(events, "the motion's refusal", |e| e.kind == "command_rejected");
     assert_eq!(e.reason, "core_lost", "{e:?}");
     let r = alice.control(ControlAction::Renew, Some(5.0)).unwrap();
     assert!(!r.granted, "renew while the core is lost: {r:?}");
@@ -54,7 +53,7 @@ fn a_killed_core_is_announced_refused_and_its_return_announced() {
     assert!(!r.granted, "acquire while the core is lost: {r:?}");
 
     sys.restart_core("core-restarted");
-    let e = event_until(&events, "core_back", |e| e.kind == "core_back");
+    let e = event_until(events, "core_back", |e| e.kind == "core_back");
     assert_eq!(e.reason, "none");
     let status = wait_for("status live", || {
         watcher.status().ok().filter(|s| s.core == CoreLink::Live)
@@ -70,9 +69,9 @@ fn after_a_watchdog_stop_the_holder_must_renew_before_moving() {
     let ep = "tcp/127.0.0.1:18122";
     let _sys = System::start("faults-watchdog", ep, &[]);
     let alice = operator(ep, Some("alice"));
-    let state = alice.state().unwrap();
-    let events = alice.events().unwrap();
-    state_until(&state, "telemetry", || {}, |t| t.estimate_valid);
+    let w = Watch::new(ep);
+    let (state, events) = (&w.state, &w.events);
+    state_until(state, "telemetry", || {}, |t| t.estimate_valid);
     // Acquired by hand: no background renewals.
     wait_for("alice's control", || {
         alice
@@ -80,29 +79,29 @@ fn after_a_watchdog_stop_the_holder_must_renew_before_moving() {
             .ok()
             .filter(|r| r.granted)
     });
-    drive_a_little(&alice, &state);
+    drive_a_little(&alice, state);
     state_until(
-        &state,
+        state,
         "the watchdog stop",
         || {},
         |t| t.reason == "command_timeout",
     );
     let rest = state_until(
-        &state,
+        state,
         "the robot at rest",
         || {},
         |t| t.safety_state == "stopped",
     );
-    event_until(&events, "the renew demand", |e| {
+    event_until(events, "the renew demand", |e| {
         e.kind == "control_changed" && e.reason == "command_timeout"
     });
     alice.velocity([0.1, 0.0, 0.0], [0.0; 3]).unwrap();
-    let e = event_until(&events, "the refusal", |e| e.kind == "command_rejected");
+    let e = event_until(events, "the refusal", |e| e.kind == "command_rejected");
     assert_eq!(e.reason, "command_timeout", "{e:?}");
-    let still = newest(&state);
+    let still = newest(state);
     assert!(moved(&rest, &still) < 1e-3, "moved without a renew");
     assert!(alice.control(ControlAction::Renew, Some(5.0)).unwrap().granted);
-    drive_a_little(&alice, &state);
+    drive_a_little(&alice, state);
 }
 
 /// `cdpr teleop` frozen by SIGSTOP while driving loses control with its lease (asked 30 s,
@@ -113,10 +112,9 @@ fn a_frozen_or_killed_operator_loses_control_and_cannot_move_the_robot() {
     let _one = serial();
     let ep = "tcp/127.0.0.1:18123";
     let sys = System::start("faults-operator", ep, &[]);
-    let watcher = operator(ep, None);
-    let state = watcher.state().unwrap();
-    let events = watcher.events().unwrap();
-    state_until(&state, "telemetry", || {}, |t| t.estimate_valid);
+    let w = Watch::new(ep);
+    let (watcher, state, events) = (&w.client, &w.state, &w.events);
+    state_until(state, "telemetry", || {}, |t| t.estimate_valid);
     let teleop = |id: &str| -> Proc {
         let args: Vec<String> = [
             "teleop",
@@ -147,9 +145,9 @@ fn a_frozen_or_killed_operator_loses_control_and_cannot_move_the_robot() {
             .ok()
             .filter(|s| s.holder.as_deref() == Some("frozen"))
     });
-    let x0 = newest(&state).commanded_position[0];
+    let x0 = newest(state).commanded_position[0];
     state_until(
-        &state,
+        state,
         "the teleop's motion",
         || {},
         |t| t.commanded_position[0] - x0 > 0.005,
@@ -159,13 +157,13 @@ fn a_frozen_or_killed_operator_loses_control_and_cannot_move_the_robot() {
     frozen.signal("STOP");
     // The lease (at most 5 s) lapses; 20 s is generous, and shorter than the old 30 s.
     event_within(
-        &events,
+        events,
         Duration::from_secs(20),
         "the frozen teleop's lease lapse",
         |e| e.kind == "control_changed" && e.message.as_deref().unwrap_or("").contains("lease not renewed"),
     );
     let rest = state_until(
-        &state,
+        state,
         "the robot at rest",
         || {},
         |t| t.safety_state == "stopped",
@@ -173,7 +171,7 @@ fn a_frozen_or_killed_operator_loses_control_and_cannot_move_the_robot() {
     frozen.signal("CONT");
     // It wakes and streams again: refused, and the robot stays put.
     for _ in 0..5 {
-        let e = event_until(&events, "the woken teleop's refusal", |e| {
+        let e = event_until(events, "the woken teleop's refusal", |e| {
             e.kind == "command_rejected" && e.source_id.as_deref() == Some("frozen")
         });
         assert!(
@@ -181,7 +179,7 @@ fn a_frozen_or_killed_operator_loses_control_and_cannot_move_the_robot() {
             "{e:?}"
         );
     }
-    let after = newest(&state);
+    let after = newest(state);
     assert!(
         moved(&rest, &after) < 1e-3,
         "the woken operator moved the robot: {:?} -> {:?}",
@@ -200,7 +198,7 @@ fn a_frozen_or_killed_operator_loses_control_and_cannot_move_the_robot() {
             .filter(|s| s.holder.as_deref() == Some("killed"))
     });
     killed.stop("KILL");
-    event_until(&events, "control lost with the token", |e| {
+    event_until(events, "control lost with the token", |e| {
         e.kind == "control_changed" && e.message.as_deref().unwrap_or("").contains("vanished")
     });
     let bob = operator(ep, Some("bob"));

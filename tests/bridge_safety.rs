@@ -23,12 +23,11 @@ fn another_session_cannot_impersonate_the_holder() {
     let ep = "tcp/127.0.0.1:18111";
     let _sys = System::start("safety-identity", ep, &[]);
     let alice = operator(ep, Some("alice"));
-    let watcher = operator(ep, None);
-    let events = watcher.events().unwrap();
-    let state = watcher.state().unwrap();
-    state_until(&state, "telemetry", || {}, |t| t.estimate_valid);
+    let w = Watch::new(ep);
+    let (watcher, state, events) = (&w.client, &w.state, &w.events);
+    state_until(state, "telemetry", || {}, |t| t.estimate_valid);
     let _control = wait_for("alice's control", || alice.keep_control(2.0).ok());
-    drive_a_little(&alice, &state);
+    drive_a_little(&alice, state);
 
     // Mallory: an authenticated peer of its own (here: its own session, its own liveliness
     // token), writing alice's id, with no token or a made-up one.
@@ -37,7 +36,7 @@ fn another_session_cannot_impersonate_the_holder() {
     let velocity = br#"{"operator":"alice","plate_linear_velocity":[0.0,0.1,0.0]}"#;
     // Let alice's motion end (the watchdog stops it), then try to move the robot.
     let rest = state_until(
-        &state,
+        state,
         "the robot at rest",
         || {},
         |t| t.safety_state == "stopped",
@@ -54,11 +53,11 @@ fn another_session_cannot_impersonate_the_holder() {
         refusals += 1;
         std::thread::sleep(Duration::from_millis(20));
     }
-    let e = event_until(&events, "the impersonation's rejection", |e| {
+    let e = event_until(events, "the impersonation's rejection", |e| {
         e.kind == "command_rejected" && e.source_id.as_deref() == Some("alice")
     });
     assert_eq!(e.reason, "not_the_holder_session", "{e:?}");
-    let after = newest(&state);
+    let after = newest(state);
     assert!(
         moved(&rest, &after) < 1e-3,
         "the impersonator moved the robot: {:?} -> {:?}",
@@ -74,7 +73,7 @@ fn another_session_cannot_impersonate_the_holder() {
             assert_eq!(r["granted"], false, "{action} {attachment:?}: {r}");
             assert!(r["token"].is_null(), "{r}");
         }
-        let e = event_until(&events, "the control impersonation's announcement", |e| {
+        let e = event_until(events, "the control impersonation's announcement", |e| {
             e.kind == "command_rejected" && e.reason == "not_the_holder_session"
         });
         assert_eq!(e.source_id.as_deref(), Some("alice"));
@@ -85,7 +84,7 @@ fn another_session_cannot_impersonate_the_holder() {
     assert!(status.counters.not_the_holder_session >= 6, "{status:?}");
 
     // Alice's own session still drives.
-    drive_a_little(&alice, &state);
+    drive_a_little(&alice, state);
 }
 
 /// Ids the docs forbid never hold control; an id needs its liveliness token to acquire,
@@ -95,10 +94,9 @@ fn ghost_ids_and_tokenless_sessions_never_hold_control() {
     let _one = serial();
     let ep = "tcp/127.0.0.1:18112";
     let _sys = System::start("safety-ghost", ep, &[]);
-    let watcher = operator(ep, None);
-    let state = watcher.state().unwrap();
-    let events = watcher.events().unwrap();
-    state_until(&state, "telemetry", || {}, |t| t.estimate_valid);
+    let w = Watch::new(ep);
+    let (watcher, state, events) = (&w.client, &w.state, &w.events);
+    state_until(state, "telemetry", || {}, |t| t.estimate_valid);
     let raw = raw_session(ep);
     for id in ["", &"x".repeat(40), "a/b", "opA ", "é", "*"] {
         let body = serde_json::json!({"operator": id, "action": "acquire", "lease_s": 30.0}).to_string();
@@ -110,7 +108,7 @@ fn ghost_ids_and_tokenless_sessions_never_hold_control() {
     let body = r#"{"operator":"ghost","action":"acquire"}"#;
     let r = raw_query(&raw, "control", body, None);
     assert_eq!(r["granted"], false, "{r}");
-    event_until(&events, "the tokenless acquire's announcement", |e| {
+    event_until(events, "the tokenless acquire's announcement", |e| {
         e.kind == "command_rejected"
             && e.reason == "not_the_holder_session"
             && e.source_id.as_deref() == Some("ghost")
@@ -125,7 +123,7 @@ fn ghost_ids_and_tokenless_sessions_never_hold_control() {
     });
     assert_eq!(r["token"].as_str().map(str::len), Some(32), "{r}");
     zenoh::Wait::wait(token.undeclare()).unwrap();
-    event_until(&events, "control lost with the token", |e| {
+    event_until(events, "control lost with the token", |e| {
         e.kind == "control_changed" && e.message.as_deref().unwrap_or("").contains("vanished")
     });
     assert!(watcher.status().unwrap().holder.is_none());
@@ -138,9 +136,9 @@ fn every_estop_put_latches_the_estop_whatever_its_payload() {
     let ep = "tcp/127.0.0.1:18113";
     let _sys = System::start("safety-estop", ep, &[]);
     let alice = operator(ep, Some("alice"));
-    let state = alice.state().unwrap();
-    let events = alice.events().unwrap();
-    state_until(&state, "telemetry", || {}, |t| t.estimate_valid);
+    let w = Watch::new(ep);
+    let (state, events) = (&w.state, &w.events);
+    state_until(state, "telemetry", || {}, |t| t.estimate_valid);
     let _control = wait_for("alice's control", || alice.keep_control(2.0).ok());
     let stranger = raw_session(ep);
     let big = vec![b'{'; 10 << 20];
@@ -156,18 +154,18 @@ fn every_estop_put_latches_the_estop_whatever_its_payload() {
         let shown = String::from_utf8_lossy(&p[..p.len().min(24)]).into_owned();
         raw_put(&stranger, "cmd/estop", p, None);
         state_until(
-            &state,
+            state,
             &format!("the e-stop from {shown:?}"),
             || {},
             |t| t.safety_state == "estop_latched",
         );
-        let e = event_until(&events, "the invalid e-stop's announcement", |e| {
+        let e = event_until(events, "the invalid e-stop's announcement", |e| {
             e.kind == "estop_latched" && e.reason == "invalid_payload"
         });
         assert!(e.message.as_deref().unwrap_or("").contains("obeyed"), "{e:?}");
         // Re-arm for the next payload.
         state_until(
-            &state,
+            state,
             "the reset",
             || alice.reset().unwrap(),
             |t| t.safety_state != "estop_latched",
@@ -185,9 +183,9 @@ fn decode_errors_are_named_and_check_validates_like_cmd_pose() {
     let ep = "tcp/127.0.0.1:18114";
     let _sys = System::start("safety-decode", ep, &[]);
     let alice = operator(ep, Some("alice"));
-    let state = alice.state().unwrap();
-    let events = alice.events().unwrap();
-    state_until(&state, "telemetry", || {}, |t| t.estimate_valid);
+    let w = Watch::new(ep);
+    let (state, events) = (&w.state, &w.events);
+    state_until(state, "telemetry", || {}, |t| t.estimate_valid);
     let _control = wait_for("alice's control", || alice.keep_control(2.0).ok());
     let cases: [(&[u8], &str); 5] = [
         (b"{not json", "invalid_payload"),
@@ -207,7 +205,7 @@ fn decode_errors_are_named_and_check_validates_like_cmd_pose() {
     ];
     for (payload, reason) in cases {
         alice.put_raw(CommandKind::Velocity, payload.to_vec()).unwrap();
-        let e = event_until(&events, "a rejection", |e| e.kind == "command_rejected");
+        let e = event_until(events, "a rejection", |e| e.kind == "command_rejected");
         assert_eq!(e.reason, reason, "{:?}: {e:?}", String::from_utf8_lossy(payload));
     }
 
@@ -236,7 +234,7 @@ fn decode_errors_are_named_and_check_validates_like_cmd_pose() {
         alice
             .put_raw(CommandKind::Pose, pose.to_string().into_bytes())
             .unwrap();
-        let e = event_until(&events, "the pose's rejection", |e| e.kind == "command_rejected");
+        let e = event_until(events, "the pose's rejection", |e| e.kind == "command_rejected");
         assert_eq!(e.field.as_deref(), Some("plate_orientation"), "{q:?}: {e:?}");
     }
     assert!(alice.control(ControlAction::Release, None).unwrap().granted);

@@ -91,6 +91,29 @@ pub fn operator(ep: &str, id: Option<&str>) -> Arc<Client> {
     Arc::new(Client::connect(client_config(ep), ROBOT, id).unwrap())
 }
 
+/// An observer's telemetry and events, each on a session of its own: a stream that is not
+/// drained fills its channel, and a full channel stalls the whole session's reception (so
+/// events waited for on one session must not share it with undrained telemetry).
+pub struct Watch {
+    pub state: Stream<TelemetryJson>,
+    pub events: Stream<EventJson>,
+    pub client: Arc<Client>,
+    _events_client: Arc<Client>,
+}
+
+impl Watch {
+    pub fn new(ep: &str) -> Self {
+        let client = operator(ep, None);
+        let events_client = operator(ep, None);
+        Self {
+            state: client.state().unwrap(),
+            events: events_client.events().unwrap(),
+            client,
+            _events_client: events_client,
+        }
+    }
+}
+
 /// A bare session: no liveliness token, no control token, nothing but what the test sends.
 pub fn raw_session(ep: &str) -> Session {
     zenoh::open(client_config(ep)).wait().unwrap()
