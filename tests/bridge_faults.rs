@@ -86,12 +86,7 @@ fn after_a_watchdog_stop_the_holder_must_renew_before_moving() {
         || {},
         |t| t.reason == "command_timeout",
     );
-    let rest = state_until(
-        state,
-        "the robot at rest",
-        || {},
-        |t| t.safety_state == "stopped",
-    );
+    let rest = state_until(state, "the robot at rest", || {}, |t| t.safety_state == "stopped");
     event_until(events, "the renew demand", |e| {
         e.kind == "control_changed" && e.reason == "command_timeout"
     });
@@ -162,12 +157,7 @@ fn a_frozen_or_killed_operator_loses_control_and_cannot_move_the_robot() {
         "the frozen teleop's lease lapse",
         |e| e.kind == "control_changed" && e.message.as_deref().unwrap_or("").contains("lease not renewed"),
     );
-    let rest = state_until(
-        state,
-        "the robot at rest",
-        || {},
-        |t| t.safety_state == "stopped",
-    );
+    let rest = state_until(state, "the robot at rest", || {}, |t| t.safety_state == "stopped");
     frozen.signal("CONT");
     // It wakes and streams again: refused, and the robot stays put.
     for _ in 0..5 {

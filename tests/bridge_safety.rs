@@ -35,12 +35,7 @@ fn another_session_cannot_impersonate_the_holder() {
     let forged = "0123456789abcdef0123456789abcdef";
     let velocity = br#"{"operator":"alice","plate_linear_velocity":[0.0,0.1,0.0]}"#;
     // Let alice's motion end (the watchdog stops it), then try to move the robot.
-    let rest = state_until(
-        state,
-        "the robot at rest",
-        || {},
-        |t| t.safety_state == "stopped",
-    );
+    let rest = state_until(state, "the robot at rest", || {}, |t| t.safety_state == "stopped");
     let start = Instant::now();
     let mut refusals = 0;
     while start.elapsed() < Duration::from_millis(1500) {
