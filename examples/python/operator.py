@@ -5,7 +5,8 @@ It declares its liveliness token, acquires control, drives the plate a short way
 velocity command (renewing the lease as it goes), holds, releases control and prints the
 telemetry it saw. Control is bound to this Zenoh session: the reply to `acquire` carries a
 `token` that every later command, renew and release must attach (Zenoh attachment, the
-token's text); without it the bridge refuses them (reason `not_the_holder_session`). Run it against `cdpr up --headless` (or `cdpr bridge` on a robot):
+token's text); without it the bridge refuses them (reason `not_the_holder_session`).
+Run it against `cdpr up --headless` (or `cdpr bridge` on a robot):
 
     python3 examples/python/operator.py --endpoint tcp/127.0.0.1:7447
 
