@@ -405,6 +405,15 @@ impl Context {
     }
 }
 
+/// The core timeout in force: `configured`, or three of the core's own tick periods (as its
+/// telemetry reports them) when the core runs slower than a third of that, so that a core
+/// started with a low `--rate` (tests use 20 Hz) is not declared lost between two ticks. A
+/// reported period beyond 1 s is not believed.
+fn core_timeout(configured: Duration, latest: Option<&Telemetry>) -> Duration {
+    let period_ns = latest.map_or(0, |t| t.period_ns).min(1_000_000_000);
+    configured.max(Duration::from_nanos(3 * period_ns))
+}
+
 fn bridge_loop(
     ctx: &Context,
     node: &cdpr_rt::ipc::IpcNode,
@@ -439,8 +448,9 @@ fn bridge_loop(
                     }
                 }
             }
+            let timeout = core_timeout(options.core_timeout, s.latest.as_ref());
             let link = match s.latest_at {
-                Some(at) if at.elapsed() <= options.core_timeout => CoreLink::Live,
+                Some(at) if at.elapsed() <= timeout => CoreLink::Live,
                 Some(_) => CoreLink::Lost,
                 None => CoreLink::Waiting,
             };
@@ -450,7 +460,7 @@ fn bridge_loop(
             (lost, core_change, must_renew)
         };
         if let Some((was, link)) = core_change {
-            ctx.publish_core(was, link, options.core_timeout);
+            ctx.publish_core(was, link, core_timeout(options.core_timeout, latest.as_ref()));
         }
         if let Some(op) = must_renew {
             let msg = format!(
