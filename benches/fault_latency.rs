@@ -51,6 +51,8 @@ enum Case {
     CoreKill,
     CoreTerm,
     Estop,
+    /// The operator drives through the bridge (`cdpr teleop`); the bridge dies.
+    BridgeKill,
 }
 
 impl Case {
@@ -76,6 +78,11 @@ impl Case {
                 "v/a_max = 100 ms at 0.1 m/s",
                 "truth",
             ),
+            Case::BridgeKill => (
+                "`cdpr bridge` SIGKILL under a streaming remote operator → core stopping (`command_timeout`)",
+                "200 ms (command watchdog)",
+                "telemetry",
+            ),
         }
     }
 }
@@ -90,6 +97,33 @@ fn run(case: Case, k: usize) -> f64 {
     let names = ServiceNames::new(ROBOT).unwrap();
     let client = ClientPorts::open(&node, &names).unwrap();
     let truth = TruthPort::open(&node, &names).unwrap();
+    // The remote case: a bridge and `cdpr teleop` streaming velocity through it.
+    let remote = matches!(case, Case::BridgeKill).then(|| {
+        let ep = format!("tcp/127.0.0.1:{}", 18330 + k % 50);
+        let cfg = lifting_loops();
+        let bridge = Proc::spawn(
+            "bridge",
+            &[
+                "bridge",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--iceoryx-prefix",
+                &prefix,
+                "--listen",
+                &ep,
+            ],
+            &dir,
+        );
+        std::thread::sleep(Duration::from_millis(500));
+        let teleop = Proc::spawn(
+            "teleop",
+            &[
+                "teleop", "-e", &ep, "--robot", ROBOT, "velocity", "--linear", "0.1,0,0", "--for", "60",
+            ],
+            &dir,
+        );
+        (bridge, teleop)
+    });
     let mut seq = 0u32;
     let mut tel: Option<Telemetry> = None;
     let start = Instant::now();
@@ -97,11 +131,14 @@ fn run(case: Case, k: usize) -> f64 {
     let mut moving_since = None;
     loop {
         assert!(start.elapsed() < TIMEOUT, "the plate never moved");
-        seq += 1;
-        let c = OperatorCommand::new("bench", seq, 0)
-            .unwrap()
-            .velocity([0.1, 0.0, 0.0], [0.0; 3], [0.0; 3]);
-        client.send_command(&c).unwrap();
+        if remote.is_none() {
+            seq += 1;
+            let c =
+                OperatorCommand::new("bench", seq, 0)
+                    .unwrap()
+                    .velocity([0.1, 0.0, 0.0], [0.0; 3], [0.0; 3]);
+            client.send_command(&c).unwrap();
+        }
         client.receive_telemetry(&mut tel).unwrap();
         while truth.receive().unwrap().is_some() {}
         if tel.is_some_and(|t| t.safety_state() == Ok(SafetyState::Ok)) {
@@ -117,6 +154,7 @@ fn run(case: Case, k: usize) -> f64 {
         Case::DriveKill => kill(&sim, libc::SIGKILL),
         Case::CoreKill => kill(&core, libc::SIGKILL),
         Case::CoreTerm => kill(&core, libc::SIGTERM),
+        Case::BridgeKill => kill(&remote.as_ref().expect("remote case").0, libc::SIGKILL),
         Case::Estop => {
             seq += 1;
             client
@@ -134,6 +172,12 @@ fn run(case: Case, k: usize) -> f64 {
                     t.safety_state() == Ok(SafetyState::Fault) && t.reason() == Ok(Reason::FeedbackLost)
                 })
             }
+            Case::BridgeKill => {
+                client.receive_telemetry(&mut tel).unwrap();
+                tel.is_some_and(|t| {
+                    t.safety_state() == Ok(SafetyState::Stopping) && t.reason() == Ok(Reason::CommandTimeout)
+                })
+            }
             _ => {
                 let mut b = false;
                 while let Some(t) = truth.receive().unwrap() {
@@ -143,7 +187,7 @@ fn run(case: Case, k: usize) -> f64 {
             }
         };
         if seen {
-            drop((sim, core));
+            drop((sim, core, remote));
             return dt.as_secs_f64() * 1e3;
         }
         std::thread::sleep(Duration::from_micros(500));
@@ -153,9 +197,15 @@ fn run(case: Case, k: usize) -> f64 {
 fn main() {
     println!("| fault → reaction | documented bound | median (ms) | max (ms) | runs | seen in |");
     println!("|---|---|---|---|---|---|");
-    for (i, case) in [Case::DriveKill, Case::CoreKill, Case::CoreTerm, Case::Estop]
-        .into_iter()
-        .enumerate()
+    for (i, case) in [
+        Case::DriveKill,
+        Case::CoreKill,
+        Case::CoreTerm,
+        Case::Estop,
+        Case::BridgeKill,
+    ]
+    .into_iter()
+    .enumerate()
     {
         let mut ms: Vec<f64> = (0..RUNS).map(|k| run(case, i * RUNS + k)).collect();
         ms.sort_by(f64::total_cmp);

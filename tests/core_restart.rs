@@ -18,7 +18,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use support::operator::until;
 use support::truth::{read_truth, Log};
-use support::{lifting_loops, temp_dir, Proc};
+use support::{lifting_loops, temp_dir, Proc, TIMEOUT};
 
 const ROBOT: &str = "lifting-loops";
 
@@ -200,4 +200,65 @@ fn a_restarted_core_holds_where_the_plate_is_until_reset_and_a_stopped_core_brak
 
     stop.store(true, Ordering::Relaxed);
     reader.join().unwrap();
+}
+
+/// Issue 17, item 6, live: an operator flooding a velocity into the workspace boundary.
+/// The old code stopped the setpoint dead there (11–45 m/s² measured against a_max =
+/// 1 m/s²); now it decelerates into it. Accelerations from finite differences of the
+/// commanded position over the telemetry samples received (a few ms apart; exact for the
+/// shaper's piecewise-quadratic positions).
+#[test]
+fn the_live_setpoint_decelerates_into_the_workspace_boundary_within_a_max() {
+    let dir = temp_dir("clamp-live");
+    let config = cdpr_rt::msgs::isolated_config("clamp-live").unwrap();
+    let prefix = config.global.prefix.to_string();
+    let _sim = spawn("sim", "sim", &prefix, &dir);
+    let _core = spawn("core", "core", &prefix, &dir);
+    let node = node("operator", &config).unwrap();
+    let client = ClientPorts::open(&node, &ServiceNames::new(ROBOT).unwrap()).unwrap();
+    until(
+        &client,
+        || None,
+        "a pose estimate",
+        |t| t.has(Telemetry::ESTIMATE_VALID) && t.safety_state() == Ok(SafetyState::Stopped),
+    );
+    let mut samples: Vec<(f64, f64)> = Vec::new();
+    let mut tel = None;
+    let mut last_seq = None;
+    let mut clamped_at: Option<Instant> = None;
+    let start = Instant::now();
+    for seq in 1u32.. {
+        let c = OperatorCommand::new("op", seq, 0)
+            .unwrap()
+            .velocity([0.0, 0.0, -0.5], [0.0; 3], [0.0; 3]);
+        client.send_command(&c).unwrap();
+        client.receive_telemetry(&mut tel).unwrap();
+        if let Some(t) = tel.filter(|t| Some(t.sequence) != last_seq) {
+            last_seq = Some(t.sequence);
+            samples.push((t.timestamp_ns as f64 * 1e-9, t.commanded_position[2]));
+            if t.reason() == Ok(Reason::WorkspaceClamp) {
+                clamped_at.get_or_insert_with(Instant::now);
+            }
+        }
+        if clamped_at.is_some_and(|c| c.elapsed() > Duration::from_secs(1)) {
+            break;
+        }
+        assert!(start.elapsed() < TIMEOUT, "never reached the boundary");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let z = |k: usize| samples[k].1;
+    let travelled = z(0) - z(samples.len() - 1);
+    assert!(travelled > 0.1, "moved only {travelled} m");
+    let robot = cdpr_model::Robot::load(&lifting_loops()).unwrap();
+    let a_max = cdpr_rt::TickConfig::for_robot(&robot, 1000.0).shape.a_max;
+    let mut worst = 0.0f64;
+    for w in samples.windows(3) {
+        let ((t0, z0), (t1, z1), (t2, z2)) = (w[0], w[1], w[2]);
+        let a = 2.0 * ((z2 - z1) / (t2 - t1) - (z1 - z0) / (t1 - t0)) / (t2 - t0);
+        worst = worst.max(a.abs());
+    }
+    assert!(
+        worst <= a_max * 1.05,
+        "acceleration {worst} m/s² against a_max {a_max}"
+    );
 }
