@@ -75,6 +75,19 @@ fn every_dof_moves_the_real_robot_as_commanded() {
 
     let config = ZenohOptions::connect_to(ep).build(Role::Client).unwrap();
     let op = Arc::new(Client::connect(config, "creator", Some("dof")).unwrap());
+    // Drained on a thread: a full subscriber channel would block the session's receiver.
+    let remote_truth = op.truth().unwrap();
+    let remote_log = Arc::new(std::sync::Mutex::new(Vec::new()));
+    let remote_reader = {
+        let (log, stop) = (remote_log.clone(), stop.clone());
+        std::thread::spawn(move || {
+            while !stop.load(Ordering::Relaxed) {
+                if let Some(t) = remote_truth.recv_timeout(Duration::from_millis(50)) {
+                    log.lock().unwrap().push(t);
+                }
+            }
+        })
+    };
     let guard = op.keep_control(2.0).unwrap();
     let stream = |lin: [f64; 3], sph: [f64; 3], secs: f64| {
         let start = Instant::now();
@@ -136,6 +149,27 @@ fn every_dof_moves_the_real_robot_as_commanded() {
         }
     }
     drop(guard);
+    // The same truth reaches a remote observer over Zenoh (decimated), decodable and close
+    // to what the drive published locally.
+    stop.store(true, Ordering::Relaxed);
+    remote_reader.join().unwrap();
+    let remote: Vec<Truth> = remote_log
+        .lock()
+        .unwrap()
+        .iter()
+        .map(|j| Truth::try_from(j).expect("a decodable truth over Zenoh"))
+        .collect();
+    assert!(remote.len() > 100, "{} truth samples over Zenoh", remote.len());
+    {
+        let local = log.lock().unwrap();
+        for t in &remote {
+            t.validate(1e-6).expect("a valid truth over Zenoh");
+            let same = local
+                .iter()
+                .find(|(_, l)| l.feedback_sequence == t.feedback_sequence);
+            assert_eq!(same.map(|(_, l)| l.plate_position), Some(t.plate_position));
+        }
+    }
     stop.store(true, Ordering::Relaxed);
     reader.join().unwrap();
     assert!(up.stop("INT"), "{}", up.log());

@@ -8,7 +8,7 @@
 use crate::action::Outgoing;
 use crate::source::{CommandSink, DataSource, SourceError, Update};
 use crate::state::ControlInfo;
-use cdpr_msgs::{Event, Telemetry};
+use cdpr_msgs::{Event, Telemetry, Truth};
 use cdpr_zenoh::client::Stream;
 use cdpr_zenoh::{Client, ControlGuard};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -66,6 +66,8 @@ impl Drop for ControlFeed {
 pub struct ZenohSource {
     client: Arc<Client>,
     state: Stream<cdpr_json::TelemetryJson>,
+    /// A simulated robot's ground truth (nothing arrives from a real drive).
+    truth: Stream<cdpr_json::TruthJson>,
     events: Stream<cdpr_json::EventJson>,
     feed: ControlFeed,
     alive: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
@@ -118,6 +120,7 @@ impl Link {
             })?;
         let source = ZenohSource {
             state: client.state()?,
+            truth: client.truth()?,
             events: client.events()?,
             client,
             feed,
@@ -141,6 +144,13 @@ impl DataSource for ZenohSource {
             match Telemetry::try_from(&t) {
                 Ok(t) => out.push(Update::Telemetry(t)),
                 Err(e) => tracing::warn!(error = %e, "undecodable telemetry skipped"),
+            }
+        }
+        // The truth before the telemetry, as from the local source.
+        if let Some(t) = self.truth.drain().pop() {
+            match Truth::try_from(&t) {
+                Ok(t) => out.push(Update::Truth(t)),
+                Err(e) => tracing::warn!(error = %e, "undecodable truth skipped"),
             }
         }
         for e in self.events.drain() {

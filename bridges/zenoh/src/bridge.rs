@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use cdpr_json::{
     encode, BridgeCounters, ConfigReply, ControlAction, ControlReply, ControlRequest, CoreLink, ErrorReply,
-    PoseCheckRequest, StatusReply, TelemetryJson, TensionsJson,
+    PoseCheckRequest, StatusReply, TelemetryJson, TensionsJson, TruthJson,
 };
 use cdpr_model::tension::TensionSolver;
 use cdpr_model::Robot;
@@ -181,6 +181,8 @@ pub fn run_bridge(
     }
     let node = cdpr_rt::ipc::node("cdpr-bridge", iceoryx)?;
     let ports = ClientPorts::open(&node, names)?;
+    // The drive's ground truth, when it is a simulator: forwarded for remote displays.
+    let truth = cdpr_rt::ipc::TruthPort::open(&node, names)?;
     let session = zenoh::open(zenoh_config)
         .wait()
         .map_err(|e| BridgeError::Open(e.to_string()))?;
@@ -372,7 +374,7 @@ pub fn run_bridge(
         .map_err(declared(keys.alive()))?;
 
     tracing::info!(robot = keys.robot(), state_rate_hz = rate, "bridge running");
-    let counters = bridge_loop(&ctx, &node, &ports, &kicked, options, &stop)?;
+    let counters = bridge_loop(&ctx, &node, (&ports, &truth), &kicked, options, &stop)?;
     tracing::info!(?counters, "bridge stopped");
     Ok(counters)
 }
@@ -417,7 +419,7 @@ fn core_timeout(configured: Duration, latest: Option<&Telemetry>) -> Duration {
 fn bridge_loop(
     ctx: &Context,
     node: &cdpr_rt::ipc::IpcNode,
-    ports: &ClientPorts,
+    (ports, truth): (&ClientPorts, &cdpr_rt::ipc::TruthPort),
     kicked: &Receiver<()>,
     options: BridgeOptions,
     stop: &AtomicBool,
@@ -428,9 +430,14 @@ fn bridge_loop(
     let mut outgoing: Vec<OperatorCommand> = Vec::with_capacity(64);
     let state_key = ctx.keys.state();
     let tensions_key = ctx.keys.tensions();
+    let truth_key = ctx.keys.truth();
+    let mut newest_truth: Option<cdpr_msgs::Truth> = None;
     loop {
         let now = ctx.now_ns();
         let fresh = ports.receive_telemetry(&mut latest)?;
+        while let Some(t) = truth.receive()? {
+            newest_truth = Some(t);
+        }
         let mut events = Vec::new();
         while let Some(e) = ports.receive_event()? {
             events.push(e);
@@ -482,6 +489,10 @@ fn bridge_loop(
         if let (true, Some(t)) = (fresh && now >= next_state, latest.as_ref()) {
             put(&ctx.session, &state_key, encode(&TelemetryJson::from(t)));
             put(&ctx.session, &tensions_key, encode(&TensionsJson::from(t)));
+            // Sent once: a stopped simulator's last state is not repeated as today's truth.
+            if let Some(tr) = newest_truth.take() {
+                put(&ctx.session, &truth_key, encode(&TruthJson::from(&tr)));
+            }
             ctx.lock().ingress.counters.state_published += 1;
             next_state = next_state.max(now.saturating_sub(state_period)) + state_period;
         }

@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use cdpr_json::{
     encode, CommandKind, ConfigReply, ControlAction, ControlReply, ControlRequest, DecodeError, ErrorReply,
-    EventJson, PoseCheckReply, PoseCheckRequest, StatusReply, TelemetryJson, TensionsJson,
+    EventJson, PoseCheckReply, PoseCheckRequest, StatusReply, TelemetryJson, TensionsJson, TruthJson,
 };
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -271,6 +271,11 @@ impl Client {
 
     pub fn tensions(&self) -> Result<Stream<TensionsJson>, ClientError> {
         Ok(Stream::new(self.subscribe(self.keys.tensions())?))
+    }
+
+    /// A simulated robot's ground truth, decimated like `state` (none from a real drive).
+    pub fn truth(&self) -> Result<Stream<TruthJson>, ClientError> {
+        Ok(Stream::new(self.subscribe(self.keys.truth())?))
     }
 
     pub fn events(&self) -> Result<Stream<EventJson>, ClientError> {

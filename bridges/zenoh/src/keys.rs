@@ -45,6 +45,12 @@ impl Keys {
         format!("{}/tensions", self.base)
     }
 
+    /// `cdpr/<robot>/truth`: a simulated drive's ground truth, decimated like `state`
+    /// (nothing is published for a real drive, which has none).
+    pub fn truth(&self) -> String {
+        format!("{}/truth", self.base)
+    }
+
     /// `cdpr/<robot>/events`.
     pub fn events(&self) -> String {
         format!("{}/events", self.base)
@@ -110,6 +116,7 @@ impl Keys {
         v.extend([
             k.state(),
             k.tensions(),
+            k.truth(),
             k.events(),
             k.alive(),
             k.operator("<id>"),
