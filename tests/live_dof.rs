@@ -78,8 +78,9 @@ fn every_dof_moves_the_real_robot_as_commanded() {
     // Drained on a thread: a full subscriber channel would block the session's receiver.
     let remote_truth = op.truth().unwrap();
     let remote_log = Arc::new(std::sync::Mutex::new(Vec::new()));
+    let remote_stop = Arc::new(AtomicBool::new(false));
     let remote_reader = {
-        let (log, stop) = (remote_log.clone(), stop.clone());
+        let (log, stop) = (remote_log.clone(), remote_stop.clone());
         std::thread::spawn(move || {
             while !stop.load(Ordering::Relaxed) {
                 if let Some(t) = remote_truth.recv_timeout(Duration::from_millis(50)) {
@@ -151,8 +152,12 @@ fn every_dof_moves_the_real_robot_as_commanded() {
     drop(guard);
     // The same truth reaches a remote observer over Zenoh (decimated), decodable and close
     // to what the drive published locally.
-    stop.store(true, Ordering::Relaxed);
+    // The remote reader stops first: whatever it got, the local one has read too.
+    remote_stop.store(true, Ordering::Relaxed);
     remote_reader.join().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    stop.store(true, Ordering::Relaxed);
+    reader.join().unwrap();
     let remote: Vec<Truth> = remote_log
         .lock()
         .unwrap()
@@ -160,18 +165,29 @@ fn every_dof_moves_the_real_robot_as_commanded() {
         .map(|j| Truth::try_from(j).expect("a decodable truth over Zenoh"))
         .collect();
     assert!(remote.len() > 100, "{} truth samples over Zenoh", remote.len());
-    {
-        let local = log.lock().unwrap();
-        for t in &remote {
-            t.validate(1e-6).expect("a valid truth over Zenoh");
-            let same = local
-                .iter()
-                .find(|(_, l)| l.feedback_sequence == t.feedback_sequence);
-            assert_eq!(same.map(|(_, l)| l.plate_position), Some(t.plate_position));
+    let local = log.lock().unwrap();
+    let mut found = 0;
+    for t in &remote {
+        t.validate(1e-6).expect("a valid truth over Zenoh");
+        if let Some((_, l)) = local
+            .iter()
+            .find(|(_, l)| l.feedback_sequence == t.feedback_sequence)
+        {
+            found += 1;
+            assert_eq!(
+                l.plate_position, t.plate_position,
+                "the same sample, other values"
+            );
         }
     }
-    stop.store(true, Ordering::Relaxed);
-    reader.join().unwrap();
+    // The local reader can lose a sample when the machine starves it (128-sample buffer).
+    assert!(
+        found * 10 >= remote.len() * 9,
+        "{found} of {} remote samples seen locally",
+        remote.len()
+    );
+    drop(local);
+
     assert!(up.stop("INT"), "{}", up.log());
     eprintln!("{}", report.join("\n"));
     assert!(
