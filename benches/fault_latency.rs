@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use cdpr_rt::ipc::{node, ClientPorts, TruthPort};
 use cdpr_rt::msgs::{isolated_config, OperatorCommand, Reason, SafetyState, ServiceNames, Telemetry, Truth};
-use support::{lifting_loops, temp_dir, Proc};
+use support::{lifting_loops, spawn_lifting_loops, temp_dir, Proc};
 
 /// kill(2) directly: `Proc::signal` runs `kill(1)`, whose start-up would count as latency.
 fn kill(p: &Proc, sig: libc::c_int) {
@@ -24,20 +24,6 @@ fn kill(p: &Proc, sig: libc::c_int) {
     unsafe {
         libc::kill(p.pid() as libc::pid_t, sig);
     }
-}
-
-fn spawn(name: &str, sub: &str, prefix: &str, dir: &std::path::Path) -> Proc {
-    let cfg = lifting_loops();
-    let args = [
-        sub,
-        "--config",
-        cfg.to_str().unwrap(),
-        "--home",
-        "2,1.75,1.6",
-        "--iceoryx-prefix",
-        prefix,
-    ];
-    Proc::spawn(name, &args, dir)
 }
 
 const ROBOT: &str = "lifting-loops";
@@ -91,8 +77,8 @@ fn run(case: Case, k: usize) -> f64 {
     let config = isolated_config(&format!("fault-lat-{k}")).unwrap();
     let prefix = config.global.prefix.to_string();
     let dir = temp_dir(&format!("fault-lat-{k}"));
-    let sim = spawn("sim", "sim", &prefix, &dir);
-    let core = spawn("core", "core", &prefix, &dir);
+    let sim = spawn_lifting_loops("sim", "sim", &prefix, &dir);
+    let core = spawn_lifting_loops("core", "core", &prefix, &dir);
     let node = node("observer", &config).unwrap();
     let names = ServiceNames::new(ROBOT).unwrap();
     let client = ClientPorts::open(&node, &names).unwrap();

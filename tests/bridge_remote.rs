@@ -2,11 +2,13 @@
 //! and `cdpr bridge` as separate processes on their own iceoryx2 prefix and ports.
 //! Bounded waits with generous timeouts; no timing asserts.
 
+mod remote_support;
 mod support;
 
-use cdpr_json::{CommandKind, ControlAction, EventJson, TelemetryJson};
+use cdpr_json::{CommandKind, ControlAction, EventJson};
 use cdpr_zenoh::client::Stream;
 use cdpr_zenoh::{Client, Role, ZenohOptions};
+use remote_support::state_until;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use support::{lifting_loops, temp_dir, wait_for, Proc, TIMEOUT};
@@ -34,25 +36,6 @@ fn operator(endpoint: &str, id: Option<&str>, mode: Option<&str>) -> Arc<Client>
     o.mode = mode.map(str::to_string);
     let config = o.build(Role::Client).unwrap();
     Arc::new(Client::connect(config, ROBOT, id).unwrap())
-}
-
-/// Newest telemetry satisfying `f`, doing `each` between polls.
-fn state_until(
-    s: &Stream<TelemetryJson>,
-    what: &str,
-    mut each: impl FnMut(),
-    mut f: impl FnMut(&TelemetryJson) -> bool,
-) -> TelemetryJson {
-    let start = Instant::now();
-    loop {
-        each();
-        if let Some(t) = s.recv_timeout(Duration::from_millis(50)) {
-            if f(&t) {
-                return t;
-            }
-        }
-        assert!(start.elapsed() < TIMEOUT, "timed out waiting for {what}");
-    }
 }
 
 fn event_until(s: &Stream<EventJson>, what: &str, mut f: impl FnMut(&EventJson) -> bool) -> EventJson {

@@ -18,23 +18,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use support::operator::until;
 use support::truth::{read_truth, Log};
-use support::{lifting_loops, temp_dir, Proc, TIMEOUT};
+use support::{lifting_loops, spawn_lifting_loops, temp_dir, TIMEOUT};
 
 const ROBOT: &str = "lifting-loops";
-
-fn spawn(name: &str, sub: &str, prefix: &str, dir: &std::path::Path) -> Proc {
-    let cfg = lifting_loops();
-    let args = [
-        sub,
-        "--config",
-        cfg.to_str().unwrap(),
-        "--home",
-        "2,1.75,1.6",
-        "--iceoryx-prefix",
-        prefix,
-    ];
-    Proc::spawn(name, &args, dir)
-}
 
 fn newest_truth(log: &Log) -> [f64; 3] {
     log.lock().unwrap().last().expect("truth").1.plate_position
@@ -75,8 +61,8 @@ fn a_restarted_core_holds_where_the_plate_is_until_reset_and_a_stopped_core_brak
     let dir = temp_dir("core-restart");
     let config = cdpr_rt::msgs::isolated_config("core-restart").unwrap();
     let prefix = config.global.prefix.to_string();
-    let _sim = spawn("sim", "sim", &prefix, &dir);
-    let core = spawn("core", "core", &prefix, &dir);
+    let _sim = spawn_lifting_loops("sim", "sim", &prefix, &dir);
+    let core = spawn_lifting_loops("core", "core", &prefix, &dir);
     let node = node("operator", &config).unwrap();
     let client = ClientPorts::open(&node, &ServiceNames::new(ROBOT).unwrap()).unwrap();
     let log: Log = Arc::default();
@@ -113,7 +99,7 @@ fn a_restarted_core_holds_where_the_plate_is_until_reset_and_a_stopped_core_brak
         "the drive still follows the dead core's last setpoint"
     );
     let p_kill = newest_truth(&log);
-    let mut core = spawn("core2", "core", &prefix, &dir);
+    let mut core = spawn_lifting_loops("core2", "core", &prefix, &dir);
     let t = until(
         &client,
         || Some(next(&plus_x)),
@@ -212,8 +198,8 @@ fn the_live_setpoint_decelerates_into_the_workspace_boundary_within_a_max() {
     let dir = temp_dir("clamp-live");
     let config = cdpr_rt::msgs::isolated_config("clamp-live").unwrap();
     let prefix = config.global.prefix.to_string();
-    let _sim = spawn("sim", "sim", &prefix, &dir);
-    let _core = spawn("core", "core", &prefix, &dir);
+    let _sim = spawn_lifting_loops("sim", "sim", &prefix, &dir);
+    let _core = spawn_lifting_loops("core", "core", &prefix, &dir);
     let node = node("operator", &config).unwrap();
     let client = ClientPorts::open(&node, &ServiceNames::new(ROBOT).unwrap()).unwrap();
     until(

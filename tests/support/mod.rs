@@ -15,6 +15,22 @@ pub fn lifting_loops() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/lifting-loops.toml")
 }
 
+/// `cdpr <sub>` (`sim` or `core`) on the lifting-loops robot at home (2, 1.75, 1.6) on
+/// iceoryx2 prefix `prefix`, logging to `dir/<name>.log`.
+pub fn spawn_lifting_loops(name: &str, sub: &str, prefix: &str, dir: &Path) -> Proc {
+    let cfg = lifting_loops();
+    let args = [
+        sub,
+        "--config",
+        cfg.to_str().unwrap(),
+        "--home",
+        "2,1.75,1.6",
+        "--iceoryx-prefix",
+        prefix,
+    ];
+    Proc::spawn(name, &args, dir)
+}
+
 /// A `cdpr` child process; killed on drop, with its stderr printed (seen when a test fails).
 pub struct Proc {
     pub name: String,
