@@ -129,6 +129,7 @@ impl SimDrive {
 
 impl Drive for SimDrive {
     fn step(&mut self, now_ns: u64, dt: f64, setpoint: Option<&DriveSetpoint>, fb: &mut DriveFeedback) {
+        let was_enabled = self.enabled;
         if let Some(sp) = setpoint {
             self.last_setpoint = sp.sequence;
             self.last_setpoint_ns = Some(now_ns);
@@ -147,6 +148,11 @@ impl Drive for SimDrive {
             // Brake: hold where the winches are.
             self.q_cmd = self.plant.servos.state.q;
             self.v_ff = Vector8::zeros();
+        }
+        if self.enabled != was_enabled || !self.enabled {
+            // Braked, or just released: no interpolation from, or acceleration feedforward
+            // against, the setpoints before the brake.
+            self.plant.servos.clear_feedforward();
         }
         let out = match self.plant.step(&self.q_cmd, &self.v_ff, dt) {
             Ok(o) => o,

@@ -91,16 +91,49 @@ fn servo_feedforward_removes_ramp_lag_and_bad_dt_is_a_no_op() {
     }
     let q_end = v * 3.0;
     let kp = std::f64::consts::TAU * p.bandwidth_hz / (2.0 * p.damping);
-    // The command is held over each step at its end-of-step value, so it leads the
-    // continuous ramp by up to one step: the lag matches v/Kp to within v·dt.
+    // The reference is interpolated across each step, so without feedforward the lag is
+    // the continuous ramp's v/Kp (to within the one step the first setpoint is held).
     let lag = q_end - a.state.q[0];
     assert!((lag - v / kp).abs() < v * dt, "ramp lag {lag}, v/Kp = {}", v / kp);
     let lag_ff = q_end - b.state.q[0];
     assert!(lag_ff.abs() < 0.05 * lag, "feedforward leaves a lag of {lag_ff}");
+    // With feedforward the winch is on the ramp at every tick, not half a tick ahead of it
+    // (as a setpoint held for the whole step would make it: v·dt/2 = 0.1 mm here).
+    assert!(
+        lag_ff.abs() < 0.01 * v * dt,
+        "feedforward lag {lag_ff} m, a held setpoint's v·dt/2 = {} m",
+        v * dt / 2.0
+    );
     let before = b.state;
     b.step(&Vector8::repeat(9.0), 0.0);
     b.step(&Vector8::repeat(9.0), f64::NAN);
     assert_eq!(before, b.state);
+}
+
+#[test]
+fn servo_acceleration_feedforward_removes_the_acceleration_lag() {
+    // A constant-acceleration reference with its exact velocity: without acceleration
+    // feedforward a second-order loop trails it by a/ωn² (32 µm at 0.5 m/s² and 20 Hz);
+    // with it (the change of v_ff, low-passed) the winch is on the parabola.
+    let p = ServoParams {
+        bandwidth_hz: 20.0,
+        ..servo_params(ServoOrder::Second)
+    };
+    let mut s = WinchServos::new(p, Vector8::zeros());
+    let (acc, dt) = (0.5, 1e-3);
+    let mut q = 0.0;
+    for k in 1..=2000 {
+        let t = k as f64 * dt;
+        q = 0.5 * acc * t * t;
+        s.step_with_feedforward(&Vector8::repeat(q), &Vector8::repeat(acc * t), dt);
+    }
+    let wn = std::f64::consts::TAU * p.bandwidth_hz;
+    let lag = q - s.state.q[0];
+    assert!(
+        lag.abs() < 0.05 * acc / (wn * wn),
+        "lag {lag} m beside a/ωn² = {} m",
+        acc / (wn * wn)
+    );
 }
 
 #[test]

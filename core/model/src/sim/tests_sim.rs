@@ -136,9 +136,13 @@ fn weak_contacts_slip_and_lose_rate() {
         s.rate_error_max
     );
     assert!(good.rate_error_max.amax() < 1f64.to_radians());
+    // Slip loses rate about the axes the sphere turns on (x0 and z0 here) and never gains
+    // any about the others.
     for a in 0..3 {
-        assert!(s.rate_error_rms[a] > good.rate_error_rms[a]);
+        assert!(s.rate_error_rms[a] >= good.rate_error_rms[a] - 1e-12);
     }
+    assert!(s.rate_error_rms[0] > 100.0 * good.rate_error_rms[0]);
+    assert!(s.rate_error_rms[2] > 100.0 * good.rate_error_rms[2]);
 }
 
 #[test]

@@ -81,7 +81,8 @@ fn on_the_support_the_orientation_loop_removes_the_lag() {
 
 /// With the orientation loop off, the wheel increments alone land on target only up to what
 /// the plant adds (the winch servos' tracking error while the plate moves turns the sphere,
-/// and that turn stays): the loop is what brings it under the bound.
+/// and that turn stays). The drives' feedforward keeps that error small (0.007 deg here);
+/// the loop still takes more than half of it away.
 #[test]
 fn without_the_orientation_loop_the_lag_stays() {
     let robot = lifting_loops();
@@ -100,5 +101,54 @@ fn without_the_orientation_loop_the_lag_stays() {
     sim.run(|_| {});
     let open = sim.summary();
     let closed = summary(&robot, &tr, ControllerKind::Task, 1000.0);
-    assert!(open.orientation_error_max > 10.0 * closed.orientation_error_max);
+    assert!(open.orientation_error_max > 2.0 * closed.orientation_error_max);
+}
+
+/// The default robot as `cdpr simulate` runs it (noise and slip as configured): on the
+/// paper's trajectories and the workspace tour no tension leaves `[t_min, t_max]` under any
+/// law, and the laws that command equilibria keep most of the tension margin. This failed
+/// while the simulated drives held each setpoint for a whole step and had no acceleration
+/// feedforward: on the tour the winches' 0.2 mm of tracking error took cable 7 to 153 N
+/// (margin −2.9 N) at ~100 N/mm, where the commanded equilibrium kept 140 N.
+#[test]
+fn no_tension_leaves_its_bounds_on_the_trajectories_and_the_tour() {
+    let robot = Robot::default_robot();
+    let names = [
+        "trajectory1.toml",
+        "trajectory2.toml",
+        "trajectory3.toml",
+        "workspace-tour.toml",
+    ];
+    for name in names {
+        let tr = trajectory(name);
+        for c in [
+            ControllerKind::Plain,
+            ControllerKind::Kinetostatic,
+            ControllerKind::Task,
+        ] {
+            let o = SimOptions {
+                controller: c,
+                ..SimOptions::default()
+            };
+            let mut sim = Simulation::new(&robot, &tr, &o).unwrap();
+            sim.run(|_| {});
+            let s = sim.summary();
+            assert_eq!(s.slack_ticks, 0, "{name} {c:?}");
+            // None: the plate never left its support (Trajectory 1).
+            let Some(margin) = s.tension_margin_min else {
+                continue;
+            };
+            assert!(
+                margin >= 0.0,
+                "{name} {c:?}: a tension {margin} N outside the bounds"
+            );
+            if c != ControllerKind::Plain {
+                assert!(
+                    margin >= 0.5 * robot.t_margin,
+                    "{name} {c:?}: margin {margin} N of the commanded {} N",
+                    robot.t_margin
+                );
+            }
+        }
+    }
 }
