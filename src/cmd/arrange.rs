@@ -3,17 +3,14 @@
 //! tilt bounded), optionally repeated for plates with the anchor points spread wider.
 
 use crate::args::{parse_counts, ConfigArg};
-use crate::cmd::arrange_refine::{climbs_json, climbs_text, overall_best, run_climbs};
-use crate::cmd::equilibrium_ws::{tilt_stats, TiltStats};
 use anyhow::{bail, Context, Result};
-use cdpr_model::arrange::{Enumeration, SingleSet};
-use cdpr_model::equilibrium_ws::EquilibriumPoint;
-use cdpr_model::refine::Climb;
-use cdpr_model::search::{all_ids, search, strided_ids, Objective, Ranked, SearchOptions, SearchResult};
-use cdpr_model::tension::{Method, Mode};
-use cdpr_model::workspace::{evaluate, Grid, PointResult};
+use cdpr_design::arrange::refine::Climb;
+use cdpr_design::arrange::search::{all_ids, strided_ids, Objective, SearchOptions};
+use cdpr_design::arrange::{Enumeration, SingleSet};
+use cdpr_design::study::{describe, ArrangeReport, Points, Score, Study, StudyHeader};
+use cdpr_design::workspace::Grid;
+use cdpr_model::tension::Mode;
 use cdpr_model::{Matrix3, Robot, Vector3};
-use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -82,7 +79,7 @@ impl ArrangeArgs {
     }
 
     /// `--mode`, `plate` when absent.
-    fn mode(&self) -> Mode {
+    pub(crate) fn mode(&self) -> Mode {
         self.mode.unwrap_or(Mode::Plate)
     }
 }
@@ -108,7 +105,7 @@ impl std::str::FromStr for ObjectiveArg {
 }
 
 impl ObjectiveArg {
-    fn as_str(self) -> &'static str {
+    pub(crate) fn as_str(self) -> &'static str {
         match self {
             Self::Workspace => "workspace",
             Self::Equilibrium => "equilibrium",
@@ -131,99 +128,7 @@ fn parse_scales(s: &str) -> Result<Vec<f64>> {
     Ok(out)
 }
 
-/// One arrangement evaluated in full, for the report and the pictures.
-pub(crate) struct Score {
-    n_s: usize,
-    r_s: f64,
-    /// Workspace objective: the smallest capacity margin over the workspace (N).
-    margin_min: Option<f64>,
-    /// Equilibrium objective: the least tilts over the workspace.
-    tilt: Option<TiltStats>,
-    points: Points,
-}
-
-enum Points {
-    Workspace(Vec<PointResult>),
-    Equilibrium(Vec<EquilibriumPoint>),
-}
-
-impl Score {
-    pub(crate) fn json(&self) -> Value {
-        json!({
-            "n_s": self.n_s,
-            "r_s": self.r_s,
-            "capacity_margin_min": self.margin_min,
-            "tilt_deg_min": self.tilt.map(|t| t.min),
-            "tilt_deg_median": self.tilt.map(|t| t.median),
-            "tilt_deg_max": self.tilt.map(|t| t.max),
-        })
-    }
-
-    /// `R_S` and, for the equilibrium objective, the least tilts, in words.
-    pub(crate) fn brief(&self) -> String {
-        match self.tilt {
-            Some(t) => format!(
-                "N_S {:>5}, R_S {:>6.2} %, tilt {:.1}/{:.1}/{:.1} deg",
-                self.n_s,
-                100.0 * self.r_s,
-                t.min,
-                t.median,
-                t.max
-            ),
-            None => format!("N_S {:>5}, R_S {:>6.2} %", self.n_s, 100.0 * self.r_s),
-        }
-    }
-}
-
-pub(crate) fn score(robot: &Robot, opts: &SearchOptions) -> Score {
-    let points = opts.grid.len() as f64;
-    match opts.objective {
-        Objective::Workspace => {
-            let mut pts = Vec::new();
-            let s = evaluate(
-                robot,
-                &opts.grid,
-                &opts.orientation,
-                opts.mode,
-                Method::MinNorm,
-                &opts.m_ext,
-                |p| pts.push(*p),
-            );
-            Score {
-                n_s: s.feasible,
-                r_s: s.ratio,
-                margin_min: (s.feasible > 0).then_some(s.margin_min),
-                tilt: None,
-                points: Points::Workspace(pts),
-            }
-        }
-        Objective::Equilibrium { max_tilt } => {
-            let mut pts = Vec::new();
-            let n = cdpr_model::equilibrium_ws::evaluate(robot, &opts.grid, max_tilt, |p| pts.push(*p));
-            Score {
-                n_s: n,
-                r_s: n as f64 / points,
-                margin_min: None,
-                tilt: tilt_stats(&pts),
-                points: Points::Equilibrium(pts),
-            }
-        }
-    }
-}
-
-/// One search and what it found.
-pub(crate) struct Study {
-    pub(crate) res: SearchResult,
-    pub(crate) secs: f64,
-    pub(crate) best: Ranked,
-    pub(crate) best_robot: Robot,
-    pub(crate) best_score: Score,
-    pub(crate) current: Score,
-    /// `--refine`: the climbs from the search's best, and the seconds they took.
-    pub(crate) climbs: Vec<Climb>,
-    pub(crate) refine_secs: f64,
-}
-
+/// The study as `cdpr arrange` runs it: with a progress bar and a log line.
 pub(crate) fn study(
     robot: &Robot,
     e: &Enumeration,
@@ -240,43 +145,9 @@ pub(crate) fn study(
         "searching"
     );
     let bar = crate::cmd::progress::bar(ids.len() as u64, "arrangements");
-    let start = std::time::Instant::now();
-    let res = search(robot, e, ids, opts, &|k| bar.inc(k), cancel);
+    let st = cdpr_design::study::study(robot, e, ids, opts, cancel, refine, &|k| bar.inc(k));
     bar.finish_and_clear();
-    let secs = start.elapsed().as_secs_f64();
-    let Some(search_best) = res.top.first().copied() else {
-        bail!("no arrangement was evaluated (cancelled at once?)");
-    };
-    let current = score(robot, opts);
-    // The climbs start from the best `refine` found and from the config's own arrangement
-    // (the design the user has, often the best place to improve from).
-    let mut starts: Vec<Ranked> = res.top.iter().take(refine).copied().collect();
-    if let Some(own) = e
-        .id_of(&robot.arrangement)
-        .filter(|id| refine > 0 && !starts.iter().any(|r| r.id == *id))
-    {
-        starts.push(Ranked {
-            id: own,
-            feasible: current.n_s,
-            ratio: current.r_s,
-        });
-    }
-    let (climbs, refine_secs) = run_climbs(robot, e, &starts, opts, cancel);
-    let best = overall_best(search_best, &climbs);
-    let best_robot = robot
-        .with_arrangement(e.arrangement(best.id))
-        .map_err(|(f, r)| anyhow::anyhow!("{f}: {r}"))?;
-    let best_score = score(&best_robot, opts);
-    Ok(Study {
-        res,
-        secs,
-        best,
-        best_robot,
-        best_score,
-        current,
-        climbs,
-        refine_secs,
-    })
+    Ok(st?)
 }
 
 pub fn run(a: ArrangeArgs) -> Result<()> {
@@ -343,13 +214,6 @@ pub fn run(a: ArrangeArgs) -> Result<()> {
     }
 }
 
-pub(crate) fn describe(e: &Enumeration, id: usize) -> Vec<String> {
-    let r = e.arrangement(id);
-    (0..8)
-        .map(|i| format!("A{}-R{}", r.exit[i] + 1, r.anchor[i] + 1))
-        .collect()
-}
-
 /// What the objective is called in titles and tables.
 pub(crate) fn objective_label(a: &ArrangeArgs, opts: &SearchOptions) -> String {
     match opts.objective {
@@ -360,27 +224,15 @@ pub(crate) fn objective_label(a: &ArrangeArgs, opts: &SearchOptions) -> String {
     }
 }
 
-pub(crate) fn common_json(
+/// The head of `results.json`: what was studied.
+pub(crate) fn header(
     a: &ArrangeArgs,
     robot: &Robot,
     e: &Enumeration,
     ids: &[usize],
     opts: &SearchOptions,
-) -> Value {
-    json!({
-        "robot": robot.name,
-        "set": format!("{:?}", a.set).to_lowercase(),
-        "arrangements": e.len(),
-        "searched": ids.len(),
-        "grid": opts.grid.n,
-        "points": opts.grid.len(),
-        "objective": a.objective.as_str(),
-        "mode": a.mode().as_str(),
-        "max_tilt_deg": match opts.objective {
-            Objective::Equilibrium { .. } => json!(a.max_tilt_deg()),
-            Objective::Workspace => json!(null),
-        },
-    })
+) -> StudyHeader {
+    StudyHeader::new(robot, a.set, e, ids.len(), opts, a.mode(), a.max_tilt_deg())
 }
 
 fn plot_workspace(robot: &Robot, png: &Path, title: &str, s: &Score) -> Result<()> {
@@ -421,39 +273,13 @@ fn run_one(
         &format!("{}: best arrangement, {what}", robot.name),
         &st.best_score,
     )?;
-    let mut current_json = st.current.json();
-    current_json["id"] = json!(e.id_of(&robot.arrangement));
-    let mut doc = common_json(a, robot, e, ids, opts);
-    let o = doc.as_object_mut().expect("an object");
-    for (k, v) in [
-        ("examined", json!(res.examined)),
-        ("pruned", json!(res.pruned)),
-        ("point_tests", json!(res.point_tests)),
-        ("cancelled", json!(res.cancelled)),
-        ("seconds", json!(st.secs)),
-        (
-            "top",
-            json!(res
-                .top
-                .iter()
-                .map(|r| json!({"id": r.id, "n_s": r.feasible, "r_s": r.ratio, "cables": describe(e, r.id)}))
-                .collect::<Vec<_>>()),
-        ),
-        ("best", st.best_score.json()),
-        ("current", current_json),
-        ("best_margin_min", json!(st.best_score.margin_min)),
-        ("best_id", json!(best.id)),
-        ("refine", climbs_json(e, &st.climbs, opts.grid.len())),
-        ("refine_seconds", json!(st.refine_secs)),
-    ] {
-        o.insert(k.to_string(), v);
-    }
+    let doc = ArrangeReport::new(header(a, robot, e, ids, opts), robot, e, &st);
     std::fs::write(a.out.join("results.json"), serde_json::to_string_pretty(&doc)?)?;
     if let Some(path) = &a.write_config {
         let note = vec![
             format!(
                 "Arrangement found by `cdpr arrange --set {} --grid {} --objective {}{}{}{}`:",
-                doc["set"].as_str().unwrap_or(""),
+                doc.header.set,
                 a.grid,
                 a.objective.as_str(),
                 match opts.objective {
@@ -476,7 +302,7 @@ fn run_one(
                 100.0 * best.ratio
             ),
         ];
-        let out = cdpr_model::rewrite::rewrite_arrangement(text, &st.best_robot, &note);
+        let out = cdpr_design::arrange::rewrite::rewrite_arrangement(text, &st.best_robot, &note);
         Robot::from_toml_str(&out, &path.display().to_string())
             .context("the rewritten config does not validate")?;
         std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))?;
@@ -542,4 +368,33 @@ pub(crate) fn plot_arrangement(robot: &Robot, png: &Path, title: &str) -> Result
         centre.into(),
     )?;
     Ok(())
+}
+
+/// One line per climb, for people.
+pub(crate) fn climbs_text(climbs: &[Climb], secs: f64) -> Vec<String> {
+    let mut out = vec![format!(
+        "local search from {} starts ({secs:.1} s; one cable move at a time, each end a local optimum, not proven global):",
+        climbs.len()
+    )];
+    for (k, c) in climbs.iter().enumerate() {
+        out.push(format!(
+            "  {:>2}: id {:>6} N_S {:>5} -> id {:>6} N_S {:>5}  ({} moves, {} rounds, {} neighbours examined{})",
+            k + 1,
+            c.start.id,
+            c.start.feasible,
+            c.best.id,
+            c.best.feasible,
+            c.path.len(),
+            c.rounds,
+            c.examined,
+            if c.cancelled {
+                ", interrupted"
+            } else if c.local_optimum {
+                ""
+            } else {
+                ", out of rounds"
+            }
+        ));
+    }
+    out
 }

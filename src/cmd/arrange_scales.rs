@@ -1,16 +1,13 @@
 //! `cdpr arrange --plate-scale S1,S2,...`: the arrangement study repeated for plates whose
 //! anchor points are spread wider (or narrower), against the config's own arrangement.
 
-use crate::cmd::arrange::{
-    common_json, describe, objective_label, plot_arrangement, score, study, ArrangeArgs,
-};
-use crate::cmd::arrange_refine::climbs_json;
+use crate::cmd::arrange::{header, objective_label, plot_arrangement, study, ArrangeArgs};
 use anyhow::Result;
-use cdpr_model::arrange::Enumeration;
-use cdpr_model::plate_scale::scaled_plate;
-use cdpr_model::search::SearchOptions;
+use cdpr_design::arrange::plate_scale::scaled_plate;
+use cdpr_design::arrange::search::SearchOptions;
+use cdpr_design::arrange::Enumeration;
+use cdpr_design::study::{describe, score, IdentifiedScore, ScaleRow, ScalesReport};
 use cdpr_model::Robot;
-use serde_json::json;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// `--plate-scale`: the study once per scale, on the scaled plate, against the config's
@@ -57,37 +54,19 @@ pub(crate) fn run_scales(
                 100.0 * st.best.ratio
             ),
         )?;
-        let radius = scaled
-            .anchor_candidates
-            .iter()
-            .map(|p| p.xy().norm())
-            .fold(0.0, f64::max);
-        let mut best_json = st.best_score.json();
-        best_json["id"] = json!(st.best.id);
-        best_json["cables"] = json!(describe(e, st.best.id));
-        rows.push(json!({
-            "scale": s,
-            "anchor_radius_max": radius,
-            "examined": st.res.examined,
-            "pruned": st.res.pruned,
-            "point_tests": st.res.point_tests,
-            "cancelled": st.res.cancelled,
-            "seconds": st.secs,
-            "best": best_json,
-            "top": st.res.top.iter().map(|r| json!({"id": r.id, "n_s": r.feasible, "r_s": r.ratio})).collect::<Vec<_>>(),
-            "current": st.current.json(),
-            "refine": climbs_json(e, &st.climbs, opts.grid.len()),
-            "picture": png.display().to_string(),
-        }));
+        let row = ScaleRow::new(s, &scaled, e, &st, opts.grid.len(), png.display().to_string());
+        let radius = row.anchor_radius_max;
+        rows.push(row);
         human.push((s, radius, st));
     }
-    let mut doc = common_json(a, robot, e, ids, opts);
-    doc["default"] = {
-        let mut d = default.json();
-        d["id"] = json!(e.id_of(&robot.arrangement));
-        d
+    let doc = ScalesReport {
+        header: header(a, robot, e, ids, opts),
+        default: IdentifiedScore {
+            id: e.id_of(&robot.arrangement),
+            score: default.report(),
+        },
+        scales: rows,
     };
-    doc["scales"] = json!(rows);
     std::fs::write(a.out.join("results.json"), serde_json::to_string_pretty(&doc)?)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&doc)?);

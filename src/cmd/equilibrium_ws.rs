@@ -4,8 +4,9 @@
 use crate::args::parse_counts;
 use crate::cmd::workspace::WorkspaceArgs;
 use anyhow::{bail, Context, Result};
-use cdpr_model::equilibrium_ws::{evaluate, EquilibriumPoint};
-use cdpr_model::workspace::Grid;
+use cdpr_design::equilibrium::workspace::{evaluate, EquilibriumPoint};
+use cdpr_design::study::tilt_stats;
+use cdpr_design::workspace::Grid;
 use cdpr_model::Robot;
 use serde_json::json;
 use std::io::Write;
@@ -140,29 +141,6 @@ pub fn run(a: &WorkspaceArgs, robot: &Robot) -> Result<()> {
         png.display()
     );
     Ok(())
-}
-
-/// Least tilt (DEGREES) over the accepted points of an equilibrium workspace.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TiltStats {
-    pub min: f64,
-    pub median: f64,
-    pub max: f64,
-}
-
-/// `None` when no point is accepted.
-pub fn tilt_stats(pts: &[EquilibriumPoint]) -> Option<TiltStats> {
-    let mut t: Vec<f64> = pts
-        .iter()
-        .filter(|p| p.feasible)
-        .map(|p| p.tilt.to_degrees())
-        .collect();
-    t.sort_by(|a, b| a.total_cmp(b));
-    Some(TiltStats {
-        min: *t.first()?,
-        median: t[t.len() / 2],
-        max: *t.last()?,
-    })
 }
 
 /// The equilibrium-workspace picture, accepted points coloured by their least tilt.

@@ -1,7 +1,6 @@
 //! One module per subcommand: turn arguments into library calls and results into text.
 
 pub mod arrange;
-pub mod arrange_refine;
 pub mod arrange_scales;
 pub mod bridge;
 pub mod core;

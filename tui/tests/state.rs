@@ -167,12 +167,12 @@ fn workspace_slice_matches_the_model_and_recomputes_only_on_z_moves() {
     assert_eq!(s.count, s.feasible.iter().filter(|&&f| f).count());
     assert!(s.count > 0 && s.count < SLICE_N * SLICE_N, "{}", s.count);
     // Same answer as the model's grid evaluation on the equivalent 2-D grid.
-    let grid = cdpr_model::workspace::Grid {
+    let grid = cdpr_design::workspace::Grid {
         n: [SLICE_N - 1, SLICE_N - 1, 1],
         min: cdpr_model::Vector3::new(r.workspace_min.x, r.workspace_min.y, z),
         max: cdpr_model::Vector3::new(r.workspace_max.x, r.workspace_max.y, z),
     };
-    let n = cdpr_model::workspace::count_feasible(
+    let n = cdpr_design::workspace::count_feasible(
         &r,
         &grid,
         &cdpr_model::Matrix3::identity(),

@@ -47,7 +47,12 @@ fn no_stale_schema_files() {
     let expected: Vec<String> = cdpr_json::schemas().into_iter().map(|s| s.file_name).collect();
     let mut extra = Vec::new();
     for entry in std::fs::read_dir(dir()).unwrap() {
-        let name = entry.unwrap().file_name().into_string().unwrap();
+        let entry = entry.unwrap();
+        let name = entry.file_name().into_string().unwrap();
+        // Sub-folders hold other crates' schemas (design/: cdpr-design's, tested there).
+        if entry.file_type().unwrap().is_dir() {
+            continue;
+        }
         if name != "README.md" && !expected.contains(&name) {
             extra.push(name);
         }

@@ -8,29 +8,19 @@
 //! real-time loop, bridges, UI) call into this crate. Per-pose functions work on
 //! fixed-size nalgebra types and never allocate.
 
-pub mod arrange;
 pub mod config;
 pub mod control;
-pub mod equilibrium_family;
-pub mod equilibrium_scan;
-pub mod equilibrium_ws;
 pub mod error;
 pub mod kinematics;
 pub mod kinetostatics;
-pub mod plate_scale;
-pub mod refine;
-pub mod rewrite;
 pub mod robot;
 pub mod rotation;
 pub mod safety;
-pub mod search;
-pub mod search_eq;
 pub mod shaping;
 pub mod sim;
 pub mod tension;
 pub mod trajectory;
 pub mod wahba;
-pub mod workspace;
 pub mod wrist;
 
 pub use config::RobotConfig;

@@ -399,10 +399,14 @@ mod tests {
     fn capacity_margin_is_the_best_margin_of_any_equilibrium() {
         let robot = Robot::default_robot();
         let mut solver = TensionSolver::new(&robot);
-        let g = crate::workspace::Grid::of(&robot, [6, 6, 6]);
+        // A 7×7×7 lattice over the workspace box (the static workspace's grid of 6 steps).
+        let lattice = (0..343).map(|i| {
+            let f = Vector3::new((i % 7) as f64, ((i / 7) % 7) as f64, (i / 49) as f64) / 6.0;
+            robot.workspace_min + (robot.workspace_max - robot.workspace_min).component_mul(&f)
+        });
         let mut seen = 0;
-        for i in 0..g.len() {
-            let e = robot.eval(&Pose::at(g.point(i)), &Vector3::zeros()).unwrap();
+        for (i, p) in lattice.enumerate() {
+            let e = robot.eval(&Pose::at(p), &Vector3::zeros()).unwrap();
             let r = solver.solve(&robot, &e, Mode::Plate, super::super::Method::MinNorm);
             let cap = solver.capacity_margin(&robot, &e, Mode::Plate);
             assert_eq!(cap.is_some(), r.feasible, "point {i}");

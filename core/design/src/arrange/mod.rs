@@ -8,8 +8,14 @@
 //! `(combination = id / 8!, permutation = Lehmer code id % 8!)`, so ids are stable and any
 //! subset can be evaluated in any order, in parallel.
 
-use crate::robot::{Arrangement, Robot};
-use crate::{N_ANCHORS, N_CABLES};
+pub mod plate_scale;
+pub mod refine;
+pub mod rewrite;
+pub mod search;
+pub mod search_eq;
+
+use cdpr_model::robot::{Arrangement, Robot};
+use cdpr_model::{N_ANCHORS, N_CABLES};
 
 /// Which anchor points the two single cables may use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -2,7 +2,7 @@
 
 use super::site::Site;
 use super::*;
-use crate::equilibrium_scan::reduced;
+use crate::equilibrium::scan::reduced;
 
 /// The residual is `Robot::eval`'s, and its Jacobian is its derivative.
 #[test]

@@ -13,7 +13,7 @@
 //!   the weight are a convex polygon in a plane of `τ` (5 unknowns, 3 equations);
 //! - the moments `Σ (R x_k) × f_k = 0` (anchors `b_i` with forces `τ_g u_i`, the centre of
 //!   mass with the weight) say that `R` is stationary for `tr(R X)`, `X = Σ x_k f_kᵀ`:
-//!   Wahba's problem, four rotations in closed form ([`crate::wahba`]).
+//!   Wahba's problem, four rotations in closed form ([`cdpr_model::wahba`]).
 //!
 //! So each tension point of the polygon gives four orientations: the family is four sheets
 //! over the polygon, up to the freezing error. The search:
@@ -37,7 +37,7 @@
 //! 5. otherwise descends from the lowest in-bounds point with the least-tilt solver
 //!    (the optimum usually has a tension at a bound, between the samples), and
 //! 6. if in-bounds points under the bound exist but none holds, scans that ball with the
-//!    lattice of [`crate::equilibrium_scan`]: stability can begin inside the in-bounds
+//!    lattice of [`crate::equilibrium::scan`]: stability can begin inside the in-bounds
 //!    region, at a larger tilt than any sample (rare, and the expensive case).
 //!
 //! This replaced least-tilt inverse kinetostatics with 17 restarts plus that scan for every
@@ -51,12 +51,12 @@
 //! solver where it can be), not a proven optimum. The brute-force scan of the tests
 //! (`equilibrium_ws_brute.rs`) checks the rejected points.
 
-use crate::equilibrium_scan::{held, stable_scan, StableFound, SCAN_MAX_TILT};
-use crate::kinetostatics::{inverse_from, InverseOptions, InverseStatus, WarmStart};
-use crate::robot::Robot;
-use crate::rotation::{exp_so3, theta_e};
-use crate::sim::log_so3;
-use crate::{Matrix3, Vector3, Vector8, Vector9, N_CABLES};
+use crate::equilibrium::scan::{held, stable_scan, StableFound, SCAN_MAX_TILT};
+use cdpr_model::kinetostatics::{inverse_from, InverseOptions, InverseStatus, WarmStart};
+use cdpr_model::robot::Robot;
+use cdpr_model::rotation::{exp_so3, theta_e};
+use cdpr_model::sim::log_so3;
+use cdpr_model::{Matrix3, Vector3, Vector8, Vector9, N_CABLES};
 use nalgebra::SVector;
 use std::f64::consts::PI;
 

@@ -4,10 +4,10 @@
 //! `R_S = N_S / ((n_x+1)(n_y+1)(n_z+1))`. Points are visited x fastest, then y, then z, so
 //! point `i` has indices `(i % (n_x+1), (i / (n_x+1)) % (n_y+1), i / ((n_x+1)(n_y+1)))`.
 
-use crate::kinematics::Pose;
-use crate::robot::Robot;
-use crate::tension::{Method, Mode, TensionResult, TensionSolver};
-use crate::{Matrix3, Vector3};
+use cdpr_model::kinematics::Pose;
+use cdpr_model::robot::Robot;
+use cdpr_model::tension::{Method, Mode, TensionResult, TensionSolver};
+use cdpr_model::{Matrix3, Vector3};
 
 /// A regular grid of plate positions over a box.
 #[derive(Debug, Clone, Copy, PartialEq)]

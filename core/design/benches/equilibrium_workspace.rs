@@ -5,8 +5,8 @@
 //!
 //! `cargo bench -p cdpr-model --bench equilibrium_workspace`
 
-use cdpr_model::equilibrium_ws::evaluate;
-use cdpr_model::workspace::Grid;
+use cdpr_design::equilibrium::workspace::evaluate;
+use cdpr_design::workspace::Grid;
 use cdpr_model::Robot;
 
 fn main() {

@@ -2,11 +2,11 @@
 //! tension polygon of a freezing of the directions, its samples, and the forward check.
 
 use super::{Vector5, MAX_NEWTON};
-use crate::equilibrium_scan::{groups, held, StableFound};
-use crate::robot::Robot;
-use crate::rotation::{exp_so3, skew};
-use crate::wahba::stationary_rotations;
-use crate::{Matrix3, Vector3, Vector8, N_CABLES};
+use crate::equilibrium::scan::{groups, held, StableFound};
+use cdpr_model::robot::Robot;
+use cdpr_model::rotation::{exp_so3, skew};
+use cdpr_model::wahba::stationary_rotations;
+use cdpr_model::{Matrix3, Vector3, Vector8, N_CABLES};
 use nalgebra::{SMatrix, SVector};
 
 type Vector6 = SVector<f64, 6>;

@@ -1,16 +1,16 @@
 //! The equilibrium objective of the arrangement search: how many grid points of an
 //! arrangement have a stable equilibrium with tensions in bounds and tilt within the bound,
 //! the plate orientation free — exactly the verdict of
-//! [`crate::equilibrium_ws::equilibrium_point`], point by point (through
-//! [`crate::equilibrium_ws::feasible`], which stops at the first equilibrium that holds),
+//! [`crate::equilibrium::workspace::equilibrium_point`], point by point (through
+//! [`crate::equilibrium::workspace::feasible`], which stops at the first equilibrium that holds),
 //! so the search's count of a fully evaluated arrangement is the `N_S` that
 //! `cdpr workspace --mode equilibrium` reports for it.
 //!
-//! A point costs a search of the family of equilibria ([`crate::equilibrium_family`]): a
+//! A point costs a search of the family of equilibria ([`crate::equilibrium::family`]): a
 //! few dozen small Newton solves and forward checks, 50–70 µs on average per thread in
 //! release (measured 2026-12-17 by `cargo bench -p cdpr-model --bench arrange_equilibrium`,
 //! which prints it), more where its lattice-scan fallback runs.
-//! So the exact pruning of [`crate::search`] matters most here, and what makes it bite is
+//! So the exact pruning of [`crate::arrange::search`] matters most here, and what makes it bite is
 //! the *order* of the points: an arrangement is dropped after `n - need + 1` failures, so
 //! the points visited first should be those likeliest to fail.
 //! Which those are depends on the design, not only on the distance to the box's boundary,
@@ -28,11 +28,11 @@
 //! balance under the under-actuation (equal strand tensions in every loop), and we know no
 //! cheap relaxation of it that holds for every orientation.
 
-use crate::equilibrium_ws::feasible;
-use crate::robot::Robot;
-use crate::search::{boundary_first, Outcome};
+use crate::arrange::search::{boundary_first, Outcome};
+use crate::equilibrium::workspace::feasible;
 use crate::workspace::Grid;
-use crate::Vector3;
+use cdpr_model::robot::Robot;
+use cdpr_model::Vector3;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicUsize, Ordering};
 
 /// What all workers of one search share: the grid's positions, the static boundary-first

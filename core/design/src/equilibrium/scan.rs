@@ -1,5 +1,5 @@
 //! Stable equilibria that no sample of the family reaches: the equilibrium workspace's last
-//! resort ([`crate::equilibrium_family`], step 6).
+//! resort ([`crate::equilibrium::family`], step 6).
 //!
 //! Where every in-bounds equilibrium found under the tilt bound is unstable, a stable one at
 //! a larger tilt can still exist. It is generally *not* a local optimum of the least-tilt
@@ -24,11 +24,11 @@
 //! finds: the stable patches near the bound are small) and the scan covers tilts up to [`SCAN_MAX_TILT`] (a plate
 //! hanging more than 45° off level is no use to an operator), so it costs a few ms a point.
 
-use crate::kinematics::Pose;
-use crate::kinetostatics::{forward, ForwardOptions, Guess};
-use crate::robot::Robot;
-use crate::rotation::{exp_so3, theta_e};
-use crate::{Matrix3, Vector3, Vector6, Vector8, N_CABLES};
+use cdpr_model::kinematics::Pose;
+use cdpr_model::kinetostatics::{forward, ForwardOptions, Guess};
+use cdpr_model::robot::Robot;
+use cdpr_model::rotation::{exp_so3, theta_e};
+use cdpr_model::{Matrix3, Vector3, Vector6, Vector8, N_CABLES};
 use nalgebra::{SMatrix, SVD};
 
 pub(crate) type Matrix6x5 = SMatrix<f64, 6, 5>;

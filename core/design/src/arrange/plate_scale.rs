@@ -10,8 +10,8 @@
 //! and the workspace box: the same wrist on a wider plate. The weight of a wider plate is
 //! not modelled.
 
-use crate::robot::Robot;
-use crate::N_ANCHORS;
+use cdpr_model::robot::Robot;
+use cdpr_model::N_ANCHORS;
 
 /// A plate scale that cannot be applied.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

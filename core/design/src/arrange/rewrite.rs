@@ -1,8 +1,8 @@
 //! Rewrites a robot config's text with another cable arrangement, keeping every comment
 //! and every other value as the user wrote them (what `cdpr arrange --write-config` does).
 
-use crate::robot::Robot;
-use crate::N_CABLES;
+use cdpr_model::robot::Robot;
+use cdpr_model::N_CABLES;
 
 /// Returns `text` with its `[[cables]]` tables and `loops.pairs` replaced by `robot`'s
 /// arrangement and loops; `note` lines are written as comments above the cables.
@@ -71,7 +71,7 @@ pub fn rewrite_arrangement(text: &str, robot: &Robot, note: &[String]) -> String
 mod tests {
     use super::*;
     use crate::arrange::{Enumeration, SingleSet};
-    use crate::config::DEFAULT_CONFIG_TOML;
+    use cdpr_model::config::DEFAULT_CONFIG_TOML;
 
     #[test]
     fn rewritten_config_loads_with_the_new_arrangement_and_keeps_the_rest() {

@@ -7,10 +7,10 @@
 //! (the figures in BENCHMARKS.md: `24 20 6` and `24 180 6`, the old side from commit
 //! `8851444` with this file copied into it).
 
-use cdpr_model::arrange::{Enumeration, SingleSet};
-use cdpr_model::equilibrium_ws::equilibrium_point;
-use cdpr_model::search::strided_ids;
-use cdpr_model::workspace::Grid;
+use cdpr_design::arrange::search::strided_ids;
+use cdpr_design::arrange::{Enumeration, SingleSet};
+use cdpr_design::equilibrium::workspace::equilibrium_point;
+use cdpr_design::workspace::Grid;
 use cdpr_model::Robot;
 use std::collections::HashMap;
 

@@ -5,14 +5,14 @@
 //! The paper's workspace fixes the orientation (`R = I`) and leaves the sphere moment free
 //! (plate mode): a position counts even when the plate could never hang level there. This
 //! one asks what the under-actuated robot can really do. The family of equilibria at the
-//! position is searched ([`crate::equilibrium_family`]), and every equilibrium accepted is
+//! position is searched ([`crate::equilibrium::family`]), and every equilibrium accepted is
 //! re-checked by forward kinetostatics from the motor coordinates it implies: the plate
 //! must come back to the same pose, with every cable taut and within bounds, and stable.
 
-use crate::equilibrium_family::search_family;
-use crate::robot::Robot;
+use crate::equilibrium::family::search_family;
 use crate::workspace::Grid;
-use crate::{Matrix3, Vector3, Vector8};
+use cdpr_model::robot::Robot;
+use cdpr_model::{Matrix3, Vector3, Vector8};
 
 /// What the equilibrium workspace found at one grid point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,14 +93,14 @@ pub fn evaluate(robot: &Robot, grid: &Grid, max_tilt: f64, mut each: impl FnMut(
 }
 
 #[cfg(test)]
-#[path = "equilibrium_ws_brute.rs"]
+#[path = "workspace_brute.rs"]
 mod brute;
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kinematics::Pose;
-    use crate::kinetostatics::{
+    use cdpr_model::kinematics::Pose;
+    use cdpr_model::kinetostatics::{
         forward, inverse, ForwardOptions, ForwardSolution, Guess, InverseOptions, InverseSolution,
     };
 
@@ -119,9 +119,17 @@ mod tests {
         forward(robot, &q, &z, &guess, &ForwardOptions::default())
     }
 
+    fn paper_criterion() -> Robot {
+        Robot::from_toml_str(
+            include_str!("../../../../configs/paper-criterion.toml"),
+            "paper-criterion",
+        )
+        .unwrap()
+    }
+
     fn lifting() -> Robot {
         Robot::from_toml_str(
-            include_str!("../../../configs/lifting-loops.toml"),
+            include_str!("../../../../configs/lifting-loops.toml"),
             "lifting-loops",
         )
         .unwrap()
@@ -156,7 +164,7 @@ mod tests {
     /// returns them.
     #[test]
     fn stable_equilibria_are_found_beyond_an_unstable_least_tilt() {
-        let robot = Robot::paper_criterion();
+        let robot = paper_criterion();
         let grid = Grid::of(&robot, [3, 3, 2]);
         let bound = 20f64.to_radians();
         let mut rescued = 0;
@@ -192,7 +200,7 @@ mod tests {
     /// [`feasible`] is the reported one.
     #[test]
     fn the_family_reaches_equilibria_the_restarts_miss_and_the_fast_verdict_agrees() {
-        let robot = Robot::paper_criterion();
+        let robot = paper_criterion();
         let grid = Grid::of(&robot, [3, 3, 3]);
         let free = std::f64::consts::PI;
         let mut beyond = 0;

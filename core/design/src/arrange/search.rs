@@ -3,8 +3,8 @@
 //! - `Workspace`: the paper's static workspace `N_S` at a fixed orientation (plate or full
 //!   mode);
 //! - `Equilibrium`: the number of grid points of the *equilibrium* workspace
-//!   ([`crate::equilibrium_ws`]): a stable equilibrium with tensions in bounds and tilt within
-//!   the bound, orientation free (see [`crate::search_eq`]).
+//!   ([`crate::equilibrium::workspace`]): a stable equilibrium with tensions in bounds and tilt within
+//!   the bound, orientation free (see [`crate::arrange::search_eq`]).
 //!
 //! Exact speed-ups only:
 //! - plate columns `[u; (R b) × u]` are cached per (exit point, anchor point, grid point),
@@ -20,13 +20,13 @@
 //! Results are sorted by (count descending, id ascending): deterministic whatever the thread
 //! timing.
 
+use crate::arrange::search_eq::{count_equilibrium, EqShared};
 use crate::arrange::Enumeration;
-use crate::kinematics::{Cables, Eval, Pose};
-use crate::robot::Robot;
-use crate::search_eq::{count_equilibrium, EqShared};
-use crate::tension::{Mode, TensionSolver};
 use crate::workspace::Grid;
-use crate::{Matrix3, Matrix9x8, Vector3, Vector8, N_ANCHORS, N_CABLES};
+use cdpr_model::kinematics::{Cables, Eval, Pose};
+use cdpr_model::robot::Robot;
+use cdpr_model::tension::{Mode, TensionSolver};
+use cdpr_model::{Matrix3, Matrix9x8, Vector3, Vector8, N_ANCHORS, N_CABLES};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -50,7 +50,7 @@ pub struct SearchOptions {
     /// Workspace objective only.
     pub mode: Mode,
     /// Workspace objective only (the equilibrium objective uses `m_ext = 0`, as
-    /// [`crate::equilibrium_ws`] does).
+    /// [`crate::equilibrium::workspace`] does).
     pub m_ext: Vector3,
     pub objective: Objective,
     /// How many of the best arrangements to keep.
@@ -225,7 +225,7 @@ pub fn search(
 /// [`search`] for arrangements that reach at least `floor` points only: the pruning bound
 /// starts at `floor` instead of rising from zero, so arrangements that cannot reach it are
 /// dropped as early as the points allow and never enter `top`. With `floor = 0` it is
-/// [`search`]. The local search ([`crate::refine`]) asks this of each neighbourhood, with
+/// [`search`]. The local search ([`crate::arrange::refine`]) asks this of each neighbourhood, with
 /// `floor` one above the arrangement it is improving on.
 pub fn search_above(
     robot: &Robot,

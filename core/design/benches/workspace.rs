@@ -2,8 +2,8 @@
 //! arrangement search uses, and the full minimum-norm evaluation `cdpr workspace` prints.
 //! Grids of 11 and 12 points per axis (10 and 11 intervals).
 
+use cdpr_design::workspace::{count_feasible, evaluate, Grid};
 use cdpr_model::tension::{Method, Mode};
-use cdpr_model::workspace::{count_feasible, evaluate, Grid};
 use cdpr_model::{Matrix3, Robot, Vector3};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;

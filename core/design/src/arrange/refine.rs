@@ -15,10 +15,10 @@
 //! starts one above the current count, so a neighbour that cannot beat it is dropped after
 //! as few points as possible: steepest ascent (ties: lowest id), exact like the search.
 
+use crate::arrange::search::{search_above, Ranked, SearchOptions};
 use crate::arrange::Enumeration;
-use crate::robot::Robot;
-use crate::search::{search_above, Ranked, SearchOptions};
-use crate::N_CABLES;
+use cdpr_model::robot::Robot;
+use cdpr_model::N_CABLES;
 use std::sync::atomic::AtomicBool;
 
 /// The arrangements one move away from `id`, in a fixed order, each once; all of them belong
@@ -127,11 +127,11 @@ pub fn climb(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arrange::search::{search, Objective};
     use crate::arrange::SingleSet;
-    use crate::search::{search, Objective};
-    use crate::tension::Mode;
     use crate::workspace::{count_feasible, Grid};
-    use crate::{Matrix3, Vector3};
+    use cdpr_model::tension::Mode;
+    use cdpr_model::{Matrix3, Vector3};
 
     fn opts(robot: &Robot, n: usize, prune: bool, objective: Objective) -> SearchOptions {
         SearchOptions {

@@ -35,11 +35,11 @@
 //!    bound, so those often lie within `DELTA` of it).
 
 use super::*;
-use crate::equilibrium_scan::{crossings, groups, tensions_at};
-use crate::kinematics::Pose;
-use crate::kinetostatics::{forward, ForwardOptions, Guess};
-use crate::rotation::{exp_so3, theta_e};
+use crate::equilibrium::scan::{crossings, groups, tensions_at};
 use crate::workspace::Grid;
+use cdpr_model::kinematics::Pose;
+use cdpr_model::kinetostatics::{forward, ForwardOptions, Guess};
+use cdpr_model::rotation::{exp_so3, theta_e};
 
 /// Tension margin (N) a crossing needs to count as in or out of bounds.
 const DELTA: f64 = 0.5;
@@ -48,7 +48,7 @@ const DELTA_TILT: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
 fn lifting() -> Robot {
     Robot::from_toml_str(
-        include_str!("../../../configs/lifting-loops.toml"),
+        include_str!("../../../../configs/lifting-loops.toml"),
         "lifting-loops",
     )
     .unwrap()

@@ -11,10 +11,10 @@
 //! estimate: with no tilt bound, 240 arrangements extrapolated to 66 min and the whole set
 //! took 29 min, 554 point searches per arrangement against the sample's 751).
 
-use cdpr_model::arrange::{Enumeration, SingleSet};
-use cdpr_model::search::{all_ids, search, strided_ids, Objective, SearchOptions};
+use cdpr_design::arrange::search::{all_ids, search, strided_ids, Objective, SearchOptions};
+use cdpr_design::arrange::{Enumeration, SingleSet};
+use cdpr_design::workspace::Grid;
 use cdpr_model::tension::Mode;
-use cdpr_model::workspace::Grid;
 use cdpr_model::{Matrix3, Robot, Vector3};
 use std::sync::atomic::AtomicBool;
 

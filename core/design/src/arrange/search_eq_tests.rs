@@ -2,11 +2,11 @@
 
 use super::*;
 use crate::arrange::SingleSet;
-use crate::equilibrium_ws::evaluate;
+use crate::equilibrium::workspace::evaluate;
 
 fn lifting() -> Robot {
     Robot::from_toml_str(
-        include_str!("../../../configs/lifting-loops.toml"),
+        include_str!("../../../../configs/lifting-loops.toml"),
         "lifting-loops",
     )
     .unwrap()
