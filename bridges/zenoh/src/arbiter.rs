@@ -21,6 +21,7 @@ use std::collections::BTreeSet;
 use cdpr_json::{ControlAction, ControlReply};
 use cdpr_msgs::Reason;
 
+use crate::source::SourceId;
 use crate::token::ControlToken;
 
 /// Lease bounds, in seconds.
@@ -67,15 +68,16 @@ pub enum LostWhy {
 /// Control was taken from `operator`: the robot must stop.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Lost {
-    pub operator: String,
+    pub operator: SourceId,
     pub why: LostWhy,
 }
 
 /// A command the holder's session may not send now, or one from someone else.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
 pub struct NotInControl {
     /// Who holds control, if anyone.
-    pub holder: Option<String>,
+    pub holder: Option<SourceId>,
     /// [`Reason::RejectedNotInControl`] (another operator, or nobody, holds control),
     /// [`Reason::NotTheHolderSession`] (the holder's id without its token) or
     /// [`Reason::CommandTimeout`] (the holder must renew after a watchdog stop).
@@ -98,7 +100,7 @@ pub struct Decision {
 
 #[derive(Debug, Clone)]
 struct Holder {
-    operator: String,
+    operator: SourceId,
     token: ControlToken,
     expires_ns: u64,
     /// The core's command watchdog stopped the robot while this holder moved it: its next
@@ -112,7 +114,7 @@ pub struct Arbiter {
     limits: LeaseLimits,
     holder: Option<Holder>,
     /// Operator ids whose liveliness token is present.
-    present: BTreeSet<String>,
+    present: BTreeSet<SourceId>,
 }
 
 fn secs_to_ns(s: f64) -> u64 {
@@ -129,8 +131,8 @@ impl Arbiter {
     }
 
     /// Who holds control now (a lapsed lease still counts until [`Self::expire`] runs).
-    pub fn holder(&self) -> Option<&str> {
-        self.holder.as_ref().map(|h| h.operator.as_str())
+    pub fn holder(&self) -> Option<SourceId> {
+        self.holder.as_ref().map(|h| h.operator)
     }
 
     /// Seconds left on the holder's lease.
@@ -160,7 +162,7 @@ impl Arbiter {
     pub fn request(
         &mut self,
         now_ns: u64,
-        operator: &str,
+        operator: SourceId,
         action: ControlAction,
         lease_s: Option<f64>,
         presented: Option<&ControlToken>,
@@ -168,11 +170,11 @@ impl Arbiter {
     ) -> Decision {
         let lost = self.expire(now_ns);
         let lease = self.lease_s(lease_s);
-        let current = self.holder().map(str::to_string);
-        let named = current.as_deref() == Some(operator);
+        let current = self.holder();
+        let named = current == Some(operator);
         let proven = self.holder.as_ref().is_some_and(|h| h.token.matches(presented));
         let refuse = |reason: Reason, why: &str| Decision {
-            reply: refusal(current.clone(), why),
+            reply: refusal(current, why),
             lost: lost.clone(),
             refused: Some(reason),
         };
@@ -182,9 +184,9 @@ impl Arbiter {
                 "refused: this session does not hold control (no or wrong control token)",
             );
         }
-        match action {
-            ControlAction::Acquire | ControlAction::Renew if named => {
-                let h = self.holder.as_mut().expect("named implies a holder");
+        match (action, self.holder.as_mut()) {
+            // Named means there is a holder: the pattern only says so to the compiler.
+            (ControlAction::Acquire | ControlAction::Renew, Some(h)) if named => {
                 h.expires_ns = now_ns.saturating_add(secs_to_ns(lease));
                 h.needs_renew = false;
                 let token = (action == ControlAction::Acquire).then(|| h.token.to_hex());
@@ -194,18 +196,18 @@ impl Arbiter {
                     refused: None,
                 }
             }
-            ControlAction::Acquire if current.is_some() => refuse(
+            (ControlAction::Acquire, _) if current.is_some() => refuse(
                 Reason::RejectedNotInControl,
                 "control is held by another operator",
             ),
-            ControlAction::Acquire if !self.present.contains(operator) => refuse(
+            (ControlAction::Acquire, _) if !self.present.contains(&operator) => refuse(
                 Reason::NotTheHolderSession,
                 "no liveliness token for this operator: declare cdpr/<robot>/operators/<id> first",
             ),
-            ControlAction::Acquire => {
+            (ControlAction::Acquire, _) => {
                 let token = fresh.to_hex();
                 self.holder = Some(Holder {
-                    operator: operator.to_string(),
+                    operator,
                     token: fresh,
                     expires_ns: now_ns.saturating_add(secs_to_ns(lease)),
                     needs_renew: false,
@@ -216,11 +218,11 @@ impl Arbiter {
                     refused: None,
                 }
             }
-            ControlAction::Renew => refuse(
+            (ControlAction::Renew, _) => refuse(
                 Reason::RejectedNotInControl,
                 "renew refused: this operator does not hold control",
             ),
-            ControlAction::Release if named => {
+            (ControlAction::Release, _) if named => {
                 self.holder = None;
                 Decision {
                     reply: grant(None, None, Some("released"), None),
@@ -228,7 +230,7 @@ impl Arbiter {
                     refused: None,
                 }
             }
-            ControlAction::Release => refuse(
+            (ControlAction::Release, _) => refuse(
                 Reason::RejectedNotInControl,
                 "release refused: this operator does not hold control",
             ),
@@ -241,7 +243,7 @@ impl Arbiter {
     pub fn allows(
         &self,
         now_ns: u64,
-        operator: &str,
+        operator: SourceId,
         presented: Option<&ControlToken>,
         motion: bool,
     ) -> Result<(), NotInControl> {
@@ -255,7 +257,7 @@ impl Arbiter {
         };
         let refuse = |reason: Reason, message: String| {
             Err(NotInControl {
-                holder: Some(h.operator.clone()),
+                holder: Some(h.operator),
                 reason,
                 message,
             })
@@ -299,7 +301,8 @@ impl Arbiter {
     pub fn expire(&mut self, now_ns: u64) -> Option<Lost> {
         match &self.holder {
             Some(h) if now_ns >= h.expires_ns => {
-                let operator = self.holder.take().map(|h| h.operator).unwrap_or_default();
+                let operator = h.operator;
+                self.holder = None;
                 Some(Lost {
                     operator,
                     why: LostWhy::LeaseLapsed,
@@ -310,17 +313,17 @@ impl Arbiter {
     }
 
     /// The liveliness token of `operator` appeared.
-    pub fn operator_present(&mut self, operator: &str) {
-        self.present.insert(operator.to_string());
+    pub fn operator_present(&mut self, operator: SourceId) {
+        self.present.insert(operator);
     }
 
     /// The liveliness token of `operator` vanished: frees control if it held it.
-    pub fn operator_gone(&mut self, operator: &str) -> Option<Lost> {
-        self.present.remove(operator);
+    pub fn operator_gone(&mut self, operator: SourceId) -> Option<Lost> {
+        self.present.remove(&operator);
         if self.holder() == Some(operator) {
             self.holder = None;
             Some(Lost {
-                operator: operator.to_string(),
+                operator,
                 why: LostWhy::LivelinessLost,
             })
         } else {
@@ -330,24 +333,24 @@ impl Arbiter {
 }
 
 fn grant(
-    holder: Option<&str>,
+    holder: Option<SourceId>,
     lease_s: Option<f64>,
     reason: Option<&str>,
     token: Option<String>,
 ) -> ControlReply {
     ControlReply {
         granted: true,
-        holder: holder.map(str::to_string),
+        holder: holder.map(|h| h.to_string()),
         lease_s,
         reason: reason.map(str::to_string),
         token,
     }
 }
 
-fn refusal(holder: Option<String>, reason: &str) -> ControlReply {
+fn refusal(holder: Option<SourceId>, reason: &str) -> ControlReply {
     ControlReply {
         granted: false,
-        holder,
+        holder: holder.map(|h| h.to_string()),
         lease_s: None,
         reason: Some(reason.to_string()),
         token: None,
@@ -360,10 +363,14 @@ mod tests {
 
     const S: u64 = 1_000_000_000;
 
+    fn id(s: &str) -> SourceId {
+        SourceId::parse(s).unwrap()
+    }
+
     fn arb() -> Arbiter {
         let mut a = Arbiter::new(LeaseLimits::default());
-        for id in ["alice", "bob"] {
-            a.operator_present(id);
+        for who in ["alice", "bob"] {
+            a.operator_present(id(who));
         }
         a
     }
@@ -374,7 +381,7 @@ mod tests {
 
     /// Acquires for `who` with token `n`; returns the token handed out.
     fn acquire(a: &mut Arbiter, now: u64, who: &str, lease: Option<f64>, n: u8) -> Option<ControlToken> {
-        let d = a.request(now, who, ControlAction::Acquire, lease, None, tok(n));
+        let d = a.request(now, id(who), ControlAction::Acquire, lease, None, tok(n));
         d.reply
             .granted
             .then(|| ControlToken::parse(d.reply.token.unwrap().as_bytes()).unwrap())
@@ -387,7 +394,7 @@ mod tests {
         action: ControlAction,
         t: Option<&ControlToken>,
     ) -> Decision {
-        a.request(now, who, action, Some(1.0), t, tok(99))
+        a.request(now, id(who), action, Some(1.0), t, tok(99))
     }
 
     #[test]
@@ -395,15 +402,15 @@ mod tests {
         let mut a = arb();
         let t = acquire(&mut a, 0, "alice", Some(1.0), 1).expect("granted");
         assert_eq!(t, tok(1));
-        let d = a.request(S / 2, "bob", ControlAction::Acquire, None, None, tok(2));
+        let d = a.request(S / 2, id("bob"), ControlAction::Acquire, None, None, tok(2));
         assert!(!d.reply.granted);
         assert_eq!(d.reply.holder.as_deref(), Some("alice"));
         assert_eq!(d.reply.token, None);
-        assert!(a.allows(S / 2, "alice", Some(&t), true).is_ok());
-        let e = a.allows(S / 2, "bob", None, true).unwrap_err();
+        assert!(a.allows(S / 2, id("alice"), Some(&t), true).is_ok());
+        let e = a.allows(S / 2, id("bob"), None, true).unwrap_err();
         assert_eq!(
-            (e.holder.as_deref(), e.reason),
-            (Some("alice"), Reason::RejectedNotInControl)
+            (e.holder, e.reason),
+            (Some(id("alice")), Reason::RejectedNotInControl)
         );
     }
 
@@ -414,7 +421,7 @@ mod tests {
         // Another session writing alice's id: no token, or a wrong one.
         for wrong in [None, Some(&tok(7))] {
             assert_eq!(
-                a.allows(1, "alice", wrong, true).unwrap_err().reason,
+                a.allows(1, id("alice"), wrong, true).unwrap_err().reason,
                 Reason::NotTheHolderSession
             );
             for action in [
@@ -428,7 +435,7 @@ mod tests {
                 assert_eq!(d.reply.token, None);
             }
         }
-        assert_eq!(a.holder(), Some("alice"));
+        assert_eq!(a.holder(), Some(id("alice")));
         // The holder's own session: renew, acquire again (same token), release.
         assert!(
             ask(&mut a, 2, "alice", ControlAction::Renew, Some(&t))
@@ -447,7 +454,7 @@ mod tests {
         let t2 = acquire(&mut a, 5, "alice", None, 3).unwrap();
         assert_ne!(t2, t);
         assert_eq!(
-            a.allows(6, "alice", Some(&t), true).unwrap_err().reason,
+            a.allows(6, id("alice"), Some(&t), true).unwrap_err().reason,
             Reason::NotTheHolderSession
         );
     }
@@ -455,12 +462,12 @@ mod tests {
     #[test]
     fn acquire_needs_the_liveliness_token() {
         let mut a = arb();
-        let d = a.request(0, "ghost", ControlAction::Acquire, None, None, tok(1));
+        let d = a.request(0, id("ghost"), ControlAction::Acquire, None, None, tok(1));
         assert!(!d.reply.granted);
         assert_eq!(d.refused, Some(Reason::NotTheHolderSession));
-        a.operator_present("ghost");
+        a.operator_present(id("ghost"));
         assert!(acquire(&mut a, 0, "ghost", None, 1).is_some());
-        assert_eq!(a.operator_gone("ghost").unwrap().why, LostWhy::LivelinessLost);
+        assert_eq!(a.operator_gone(id("ghost")).unwrap().why, LostWhy::LivelinessLost);
         assert!(acquire(&mut a, 1, "ghost", None, 2).is_none(), "gone again");
     }
 
@@ -476,7 +483,7 @@ mod tests {
         );
         assert!(a.expire(S * 3 / 2).is_none(), "renewed until 1.9 s");
         assert!(
-            a.allows(S * 19 / 10, "alice", Some(&t), true).is_err(),
+            a.allows(S * 19 / 10, id("alice"), Some(&t), true).is_err(),
             "not allowed once lapsed"
         );
         let lost = a.expire(S * 2).expect("lapsed");
@@ -490,18 +497,18 @@ mod tests {
     fn a_lapsed_holder_does_not_block_others() {
         let mut a = arb();
         acquire(&mut a, 0, "alice", Some(0.5), 1).unwrap();
-        let d = a.request(S, "bob", ControlAction::Acquire, None, None, tok(2));
+        let d = a.request(S, id("bob"), ControlAction::Acquire, None, None, tok(2));
         assert!(d.reply.granted);
-        assert_eq!(d.lost.map(|l| l.operator).as_deref(), Some("alice"));
-        assert_eq!(a.holder(), Some("bob"));
+        assert_eq!(d.lost.map(|l| l.operator), Some(id("alice")));
+        assert_eq!(a.holder(), Some(id("bob")));
     }
 
     #[test]
     fn liveliness_loss_frees_control_only_for_the_holder() {
         let mut a = arb();
         acquire(&mut a, 0, "alice", None, 1).unwrap();
-        assert!(a.operator_gone("bob").is_none());
-        assert_eq!(a.operator_gone("alice").unwrap().why, LostWhy::LivelinessLost);
+        assert!(a.operator_gone(id("bob")).is_none());
+        assert_eq!(a.operator_gone(id("alice")).unwrap().why, LostWhy::LivelinessLost);
         assert_eq!(a.holder(), None);
     }
 
@@ -529,11 +536,11 @@ mod tests {
         let t = acquire(&mut a, 0, "alice", Some(2.0), 1).unwrap();
         assert!(a.watchdog_stopped());
         assert_eq!(
-            a.allows(1, "alice", Some(&t), true).unwrap_err().reason,
+            a.allows(1, id("alice"), Some(&t), true).unwrap_err().reason,
             Reason::CommandTimeout
         );
         assert!(
-            a.allows(1, "alice", Some(&t), false).is_ok(),
+            a.allows(1, id("alice"), Some(&t), false).is_ok(),
             "hold and reset are not motion"
         );
         assert!(
@@ -541,18 +548,25 @@ mod tests {
                 .reply
                 .granted
         );
-        assert!(a.allows(3, "alice", Some(&t), true).is_ok());
+        assert!(a.allows(3, id("alice"), Some(&t), true).is_ok());
     }
 
     #[test]
     fn lease_is_clamped() {
         let mut a = arb();
         let t = acquire(&mut a, 0, "alice", Some(1e6), 1).unwrap();
-        let d = a.request(0, "alice", ControlAction::Renew, Some(1e6), Some(&t), tok(9));
+        let d = a.request(0, id("alice"), ControlAction::Renew, Some(1e6), Some(&t), tok(9));
         assert_eq!(d.reply.lease_s, Some(LeaseLimits::MAX_S));
-        let d = a.request(0, "alice", ControlAction::Renew, Some(0.0), Some(&t), tok(9));
+        let d = a.request(0, id("alice"), ControlAction::Renew, Some(0.0), Some(&t), tok(9));
         assert_eq!(d.reply.lease_s, Some(0.2));
-        let d = a.request(0, "alice", ControlAction::Renew, Some(f64::NAN), Some(&t), tok(9));
+        let d = a.request(
+            0,
+            id("alice"),
+            ControlAction::Renew,
+            Some(f64::NAN),
+            Some(&t),
+            tok(9),
+        );
         assert_eq!(d.reply.lease_s, Some(2.0));
     }
 }

@@ -7,9 +7,10 @@
 use cdpr_json::{PoseCheckReply, PoseCheckRequest};
 use cdpr_model::tension::{Method, Mode, TensionSolver};
 use cdpr_model::{Pose, Robot, Vector3};
-use cdpr_msgs::{CommandLimits, OperatorCommand, Rejection};
+use cdpr_msgs::{CommandLimits, Rejection};
 
-use crate::ingress::BRIDGE_SOURCE;
+use crate::command::{Command, CommandBody};
+use crate::source::SourceId;
 
 /// Validates a pose exactly as a put on `cmd/pose` is validated: the same
 /// [`OperatorCommand::validate`] with the same limits (box, unit quaternion within the
@@ -23,9 +24,14 @@ pub fn validate_pose(
 ) -> Result<(), Rejection> {
     // Any accepted duration: only the pose is in question.
     let duration = limits.min_duration_s.max(1.0).min(limits.max_duration_s);
-    OperatorCommand::new(BRIDGE_SOURCE, 0, 0)
-        .expect("`bridge` is a valid source id")
-        .pose_target(position, orientation, None, duration)
+    let body = CommandBody::Pose {
+        position,
+        plate_orientation: orientation,
+        sphere_orientation: None,
+        duration_s: duration,
+    };
+    Command::new(SourceId::BRIDGE, None, body)
+        .to_operator_command(0, 0)
         .validate(limits)
 }
 

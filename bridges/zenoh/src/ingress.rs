@@ -1,6 +1,11 @@
-//! What happens to a command between Zenoh and iceoryx2: decode, validate, arbitrate,
-//! coalesce, queue. Pure over an injected clock; the bridge's Zenoh callbacks call it
-//! under one mutex and its loop drains the queue once per cycle.
+//! What happens to a command between a front-end and iceoryx2: core link, arbitration,
+//! the core's limits, coalescing, the queue. Pure over an injected clock: the [`crate::hub`]
+//! calls it under one mutex for every front-end, and the bridge's loop drains the queue
+//! once per cycle.
+//!
+//! Order of the checks (which reason a command gets when several apply): decoding (the
+//! front-end's, handed in as [`Malformed`]), the core link, arbitration, then finiteness
+//! and limits by the core's own `OperatorCommand::validate`, once.
 //!
 //! Coalescing: the core takes every command of a tick but acts on the newest, so a flood
 //! is pointless past the tick rate. A velocity command that arrives while the previous
@@ -11,30 +16,87 @@
 
 use std::collections::VecDeque;
 
-use cdpr_json::{
-    BridgeCounters, CommandKind, ControlAction, ControlRequest, CoreLink, DecodeError, OperatorRequest,
-};
-use cdpr_msgs::{CommandLimits, CommandMode, OperatorCommand, Reason};
+use cdpr_json::{BridgeCounters, CommandKind, ControlAction, CoreLink, DecodeError};
+use cdpr_msgs::{CommandLimits, CommandMode, OperatorCommand, Reason, Rejection};
 
-use crate::arbiter::{Arbiter, Decision, LeaseLimits, Lost, LostWhy};
+use crate::arbiter::{Arbiter, Decision, LeaseLimits, Lost, LostWhy, NotInControl};
+use crate::command::{Command, CommandBody, ControlCall, Malformed};
+use crate::source::SourceId;
 use crate::token::ControlToken;
 
 /// Most commands queued between two bridge cycles (the core's command buffer holds 32).
 pub const QUEUE_CAPACITY: usize = 16;
 
-/// The source id of commands the bridge itself issues (the stop when control is lost, an
-/// e-stop whose payload named no valid operator).
+/// The source id of commands the bridge itself issues, as text ([`SourceId::BRIDGE`]).
 pub const BRIDGE_SOURCE: &str = "bridge";
 
-/// A command that was not forwarded, and why: becomes a `command_rejected` event.
-#[derive(Debug, Clone, PartialEq)]
+/// Why a command was not forwarded. Each maps to the reason code, field and sentence of
+/// the `command_rejected` event that announces it (and that any front-end may reply with).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Refusal {
+    /// The payload did not decode.
+    #[error("{0}")]
+    Malformed(DecodeError),
+    /// The bridge hears no core: nothing but an e-stop is forwarded.
+    #[error("the bridge hears no core ({}): nothing is forwarded", .0.as_str())]
+    CoreLost(CoreLink),
+    /// Arbitration: not the holder, not the holder's session, or a renew is due.
+    #[error(transparent)]
+    NotInControl(NotInControl),
+    /// Outside the core's limits, or a non-finite number (`OperatorCommand::validate`).
+    #[error("{} is {}", .0.field, .0.reason)]
+    OutOfLimits(Rejection),
+}
+
+impl Refusal {
+    /// The reason code of the event.
+    pub fn reason(&self) -> Reason {
+        match self {
+            Self::Malformed(e) => e.reason(),
+            Self::CoreLost(_) => Reason::CoreLost,
+            Self::NotInControl(n) => n.reason,
+            Self::OutOfLimits(r) => r.reason,
+        }
+    }
+
+    /// The field the event names (`""` when the problem is not one field's).
+    pub fn field(&self) -> &str {
+        match self {
+            Self::Malformed(e) => &e.field,
+            Self::CoreLost(_) => "",
+            Self::NotInControl(_) => "operator",
+            Self::OutOfLimits(r) => r.field,
+        }
+    }
+}
+
+/// A command that was not forwarded: who sent what, and why. Becomes a `command_rejected`
+/// event.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{} command refused: {refusal}", .kind.key_suffix())]
 pub struct Rejected {
     pub kind: CommandKind,
-    pub operator: Option<String>,
+    /// The sender, when the payload named one that could be read.
+    pub operator: Option<SourceId>,
+    /// The sender's own sequence number, if it sent one.
     pub seq: Option<u32>,
-    pub field: String,
-    pub reason: Reason,
-    pub message: String,
+    #[source]
+    pub refusal: Refusal,
+}
+
+impl Rejected {
+    pub fn reason(&self) -> Reason {
+        self.refusal.reason()
+    }
+
+    pub fn field(&self) -> &str {
+        self.refusal.field()
+    }
+
+    /// The sentence of the event.
+    pub fn message(&self) -> String {
+        self.refusal.to_string()
+    }
 }
 
 /// A command that was queued.
@@ -44,7 +106,12 @@ pub enum Accepted {
     Queued,
     /// An e-stop whose payload was invalid: obeyed all the same (an e-stop must never fail
     /// because of what it carries), and the problem announced.
-    EstopDespite(Rejected),
+    EstopDespite(DecodeError),
+}
+
+/// The sentence announcing an e-stop obeyed despite `e`.
+pub fn estop_despite_message(e: &DecodeError) -> String {
+    format!("e-stop obeyed although its payload is invalid: {e}")
 }
 
 /// The bridge's command state.
@@ -104,106 +171,87 @@ impl Ingress {
         edge && mode != Some(CommandMode::Hold) && self.arbiter.watchdog_stopped()
     }
 
-    /// One put on `cdpr/<robot>/cmd/<kind>`, whose attachment was `token` (if it parsed as
-    /// one).
+    /// One command from a front-end, decoded (or not), with the control token its sender
+    /// presented (its session binding, if it carried one that parses).
     pub fn on_command(
         &mut self,
-        kind: CommandKind,
-        bytes: &[u8],
+        decoded: Result<Command, Malformed>,
         token: Option<&ControlToken>,
         now_ns: u64,
     ) -> Result<Accepted, Rejected> {
-        if kind == CommandKind::Estop {
-            return Ok(self.on_estop(bytes, now_ns));
-        }
-        let req = match OperatorRequest::decode(kind, bytes) {
-            Ok(r) => r,
-            Err(e) => {
-                self.counters.invalid_payloads += 1;
-                self.counters.commands_rejected += 1;
-                return Err(decode_rejection(kind, None, None, &e));
-            }
-        };
-        let operator = req.operator().to_string();
-        let rejected = |field: &str, reason: Reason, message: String| Rejected {
-            kind,
-            operator: Some(operator.clone()),
-            seq: req.seq(),
-            field: field.to_string(),
-            reason,
-            message,
-        };
-        // The sequence is set once the command is accepted, so refusals leave no gaps.
-        let mut cmd = match req.to_command(0, now_ns) {
+        let cmd = match decoded {
             Ok(c) => c,
-            Err(e) => {
+            Err(m) if m.kind == CommandKind::Estop => return Ok(self.estop_despite(&m, now_ns)),
+            Err(m) => {
                 self.counters.invalid_payloads += 1;
                 self.counters.commands_rejected += 1;
-                return Err(decode_rejection(kind, Some(operator.clone()), req.seq(), &e));
+                return Err(Rejected {
+                    kind: m.kind,
+                    operator: None,
+                    seq: None,
+                    refusal: Refusal::Malformed(m.error),
+                });
             }
+        };
+        let kind = cmd.body.kind();
+        if kind == CommandKind::Estop {
+            // Not arbitrated, whatever the sender, control or the core link; the valid
+            // payload only names the source.
+            let seq = self.next_sequence();
+            self.push(kind, cmd.to_operator_command(seq, now_ns));
+            return Ok(Accepted::Queued);
+        }
+        let rejected = |refusal| Rejected {
+            kind,
+            operator: Some(cmd.source),
+            seq: cmd.seq,
+            refusal,
         };
         if self.core != CoreLink::Live {
             self.counters.refused_core_lost += 1;
             self.counters.commands_rejected += 1;
-            let why = format!(
-                "the bridge hears no core ({}): nothing is forwarded",
-                self.core.as_str()
-            );
-            return Err(rejected("", Reason::CoreLost, why));
+            return Err(rejected(Refusal::CoreLost(self.core)));
         }
         let motion = matches!(
-            kind,
-            CommandKind::Velocity | CommandKind::Pose | CommandKind::Trajectory
+            cmd.body,
+            CommandBody::Velocity { .. } | CommandBody::Pose { .. } | CommandBody::Trajectory(_)
         );
-        if let Err(n) = self.arbiter.allows(now_ns, &operator, token, motion) {
+        if let Err(n) = self.arbiter.allows(now_ns, cmd.source, token, motion) {
             self.counters.commands_rejected += 1;
             match n.reason {
                 Reason::NotTheHolderSession => self.counters.not_the_holder_session += 1,
                 Reason::RejectedNotInControl => self.counters.not_in_control += 1,
                 _ => {}
             }
-            return Err(rejected("operator", n.reason, n.message));
+            return Err(rejected(Refusal::NotInControl(n)));
         }
-        if let Err(r) = cmd.validate(&self.limits) {
+        // The sequence is set once the command is accepted, so refusals leave no gaps.
+        let mut out = cmd.to_operator_command(0, now_ns);
+        if let Err(r) = out.validate(&self.limits) {
             self.counters.commands_rejected += 1;
-            return Err(rejected(
-                r.field,
-                r.reason,
-                format!("{} is {}", r.field, r.reason),
-            ));
+            return Err(rejected(Refusal::OutOfLimits(r)));
         }
-        cmd.sequence = self.next_sequence();
-        self.push(kind, cmd);
+        out.sequence = self.next_sequence();
+        self.push(kind, out);
         Ok(Accepted::Queued)
     }
 
-    /// A put on `cmd/estop`: always an e-stop (category 1: the core's e-stop path), whatever
-    /// the payload, the sender, control or the core link. A valid payload only names the
-    /// source; an invalid one is counted and announced, and the bridge is the source.
-    fn on_estop(&mut self, bytes: &[u8], now_ns: u64) -> Accepted {
-        let kind = CommandKind::Estop;
-        let decoded = OperatorRequest::decode(kind, bytes).and_then(|r| {
-            let seq = r.seq();
-            r.to_command(0, now_ns).map(|c| (c, seq))
-        });
+    /// A payload on the e-stop channel that did not decode: an e-stop all the same
+    /// (category 1: the core's e-stop path), counted and announced, the bridge its source.
+    fn estop_despite(&mut self, m: &Malformed, now_ns: u64) -> Accepted {
         let seq = self.next_sequence();
-        let (mut cmd, accepted) = match decoded {
-            Ok((c, _)) => (c, Accepted::Queued),
-            Err(e) => {
-                self.counters.invalid_payloads += 1;
-                self.counters.estops_with_invalid_payload += 1;
-                let mut r = decode_rejection(kind, None, None, &e);
-                r.message = format!("e-stop obeyed although its payload is invalid: {}", r.message);
-                tracing::warn!(field = %r.field, reason = %r.reason, bytes = bytes.len(), "{}", r.message);
-                let c = OperatorCommand::new(BRIDGE_SOURCE, 0, now_ns)
-                    .expect("`bridge` is a valid source id")
-                    .estop();
-                (c, Accepted::EstopDespite(r))
-            }
-        };
-        cmd.sequence = seq;
-        self.push(kind, cmd);
-        accepted
+        self.counters.invalid_payloads += 1;
+        self.counters.estops_with_invalid_payload += 1;
+        tracing::warn!(
+            field = %m.error.field,
+            reason = %m.error.reason(),
+            bytes = m.bytes,
+            "{}",
+            estop_despite_message(&m.error)
+        );
+        let estop = Command::new(SourceId::BRIDGE, None, CommandBody::Estop);
+        self.push(CommandKind::Estop, estop.to_operator_command(seq, now_ns));
+        Accepted::EstopDespite(m.error.clone())
     }
 
     fn push(&mut self, kind: CommandKind, cmd: OperatorCommand) {
@@ -237,7 +285,7 @@ impl Ingress {
     /// to expiry on the way queues the stop, like [`Self::tick`].
     pub fn on_control(
         &mut self,
-        req: &ControlRequest,
+        req: &ControlCall,
         token: Option<&ControlToken>,
         fresh: ControlToken,
         now_ns: u64,
@@ -248,7 +296,7 @@ impl Ingress {
             return Decision {
                 reply: cdpr_json::ControlReply {
                     granted: false,
-                    holder: self.arbiter.holder().map(str::to_string),
+                    holder: self.arbiter.holder().map(|h| h.to_string()),
                     lease_s: None,
                     reason: Some(format!(
                         "refused: the bridge hears no core ({})",
@@ -262,7 +310,7 @@ impl Ingress {
         }
         let d = self
             .arbiter
-            .request(now_ns, &req.operator, req.action, req.lease_s, token, fresh);
+            .request(now_ns, req.operator, req.action, req.lease_s, token, fresh);
         if let Some(l) = &d.lost {
             self.stop_for(l, now_ns);
         }
@@ -272,7 +320,7 @@ impl Ingress {
         if d.reply.granted && req.action == ControlAction::Release {
             // Nobody is in control any more: nothing may keep the robot moving.
             let released = Lost {
-                operator: req.operator.clone(),
+                operator: req.operator,
                 why: LostWhy::Released,
             };
             self.stop_for(&released, now_ns);
@@ -281,7 +329,7 @@ impl Ingress {
     }
 
     /// An operator's liveliness token appeared.
-    pub fn operator_present(&mut self, operator: &str) {
+    pub fn operator_present(&mut self, operator: SourceId) {
         self.arbiter.operator_present(operator);
     }
 
@@ -293,7 +341,7 @@ impl Ingress {
     }
 
     /// An operator's liveliness token vanished.
-    pub fn operator_gone(&mut self, operator: &str, now_ns: u64) -> Option<Lost> {
+    pub fn operator_gone(&mut self, operator: SourceId, now_ns: u64) -> Option<Lost> {
         let lost = self.arbiter.operator_gone(operator)?;
         self.stop_for(&lost, now_ns);
         Some(lost)
@@ -302,13 +350,11 @@ impl Ingress {
     /// Drops what the lost holder still had queued and queues a hold (the core's
     /// controlled stop at the deceleration limit) in its place.
     fn stop_for(&mut self, lost: &Lost, now_ns: u64) {
-        let gone = OperatorCommand::new(&lost.operator, 0, 0)
-            .map(|c| c.source_id)
-            .ok();
+        let gone = lost.operator.to_bytes();
         self.queue
-            .retain(|(k, c)| *k == CommandKind::Estop || Some(c.source_id) != gone);
+            .retain(|(k, c)| *k == CommandKind::Estop || c.source_id != gone);
         let seq = self.next_sequence();
-        let hold = OperatorCommand::new(BRIDGE_SOURCE, seq, now_ns).expect("`bridge` is a valid source id");
+        let hold = Command::new(SourceId::BRIDGE, None, CommandBody::Hold).to_operator_command(seq, now_ns);
         debug_assert_eq!(hold.mode(), Ok(CommandMode::Hold));
         self.queue.push_back((CommandKind::Hold, hold));
         tracing::warn!(operator = %lost.operator, why = ?lost.why, "control ended: stopping the robot");
@@ -329,22 +375,6 @@ pub fn lost_message(l: &Lost) -> String {
             format!("`{}` lost control: operator vanished; robot stopping", l.operator)
         }
         LostWhy::Released => format!("`{}` released control; robot stopping", l.operator),
-    }
-}
-
-fn decode_rejection(
-    kind: CommandKind,
-    operator: Option<String>,
-    seq: Option<u32>,
-    e: &DecodeError,
-) -> Rejected {
-    Rejected {
-        kind,
-        operator,
-        seq,
-        field: e.field.clone(),
-        reason: e.reason(),
-        message: e.to_string(),
     }
 }
 

@@ -1,4 +1,5 @@
 use super::*;
+use crate::frontend::json::{decode_command, decode_control};
 use cdpr_json::ControlAction;
 
 const S: u64 = 1_000_000_000;
@@ -10,19 +11,23 @@ fn limits() -> CommandLimits {
 fn ingress() -> Ingress {
     let mut i = Ingress::new(limits(), LeaseLimits::default(), 1000);
     i.set_core(CoreLink::Live);
-    for id in ["alice", "bob"] {
-        i.operator_present(id);
+    for who in ["alice", "bob"] {
+        i.operator_present(sid(who));
     }
     i
+}
+
+fn sid(s: &str) -> SourceId {
+    SourceId::parse(s).unwrap()
 }
 
 fn token(n: u8) -> ControlToken {
     ControlToken::from_bytes([n; ControlToken::BYTES])
 }
 
-fn request(who: &str, action: ControlAction) -> ControlRequest {
-    ControlRequest {
-        operator: who.into(),
+fn request(who: &str, action: ControlAction) -> ControlCall {
+    ControlCall {
+        operator: sid(who),
         action,
         lease_s: Some(1.0),
     }
@@ -37,13 +42,24 @@ fn acquire(i: &mut Ingress, who: &str, now: u64) -> ControlToken {
     t
 }
 
+/// A put of `bytes` on `cmd/<kind>` with attachment `t`, decoded as the Zenoh front-end does.
+fn put(
+    i: &mut Ingress,
+    kind: CommandKind,
+    bytes: &[u8],
+    t: Option<&ControlToken>,
+    now: u64,
+) -> Result<Accepted, Rejected> {
+    i.on_command(decode_command(kind, bytes), t, now)
+}
+
 /// A command from `who` carrying `who`'s token (as its own session would).
 fn cmd(i: &mut Ingress, kind: CommandKind, bytes: &[u8], now: u64) -> Result<Accepted, Rejected> {
-    let who = cdpr_json::OperatorRequest::decode(kind, bytes)
-        .map(|r| r.operator().to_string())
+    let who = decode_command(kind, bytes)
+        .map(|c| c.source.as_str().to_string())
         .unwrap_or_default();
     let t = who.as_bytes().first().map(|b| token(*b));
-    i.on_command(kind, bytes, t.as_ref(), now)
+    put(i, kind, bytes, t.as_ref(), now)
 }
 
 fn vel(who: &str, vx: f64) -> Vec<u8> {
@@ -60,11 +76,11 @@ fn drained(i: &mut Ingress) -> Vec<OperatorCommand> {
 fn only_the_holder_moves_the_robot() {
     let mut i = ingress();
     let r = cmd(&mut i, CommandKind::Velocity, &vel("alice", 0.1), 0).unwrap_err();
-    assert_eq!(r.reason, Reason::RejectedNotInControl);
+    assert_eq!(r.reason(), Reason::RejectedNotInControl);
     acquire(&mut i, "alice", 0);
     cmd(&mut i, CommandKind::Velocity, &vel("alice", 0.1), 1).unwrap();
     let r = cmd(&mut i, CommandKind::Velocity, &vel("bob", 0.1), 2).unwrap_err();
-    assert!(r.message.contains("alice"), "{}", r.message);
+    assert!(r.message().contains("alice"), "{}", r.message());
     let out = drained(&mut i);
     assert_eq!(out.len(), 1);
     assert_eq!(out[0].source(), Some("alice"));
@@ -141,7 +157,7 @@ fn invalid_payloads_are_named_and_never_queued() {
     for (payload, field) in cases {
         let r = cmd(&mut i, CommandKind::Velocity, payload, 1).unwrap_err();
         assert!(
-            r.field.starts_with(field),
+            r.field().starts_with(field),
             "{:?} -> {r:?}",
             String::from_utf8_lossy(payload)
         );
@@ -166,8 +182,8 @@ fn losing_control_queues_a_stop_and_drops_the_holders_commands() {
     assert!(i.arbiter.holder().is_none());
 
     let _ = acquire(&mut i, "bob", 2 * S);
-    assert!(i.operator_gone("alice", 2 * S).is_none(), "not the holder");
-    assert!(i.operator_gone("bob", 2 * S).is_some());
+    assert!(i.operator_gone(sid("alice"), 2 * S).is_none(), "not the holder");
+    assert!(i.operator_gone(sid("bob"), 2 * S).is_some());
     assert_eq!(drained(&mut i)[0].mode(), Ok(CommandMode::Hold));
 }
 
@@ -190,9 +206,13 @@ fn another_session_writing_the_holders_id_is_refused() {
     let t = acquire(&mut i, "alice", 0);
     for wrong in [None, Some(token(b'x'))] {
         let r = i
-            .on_command(CommandKind::Velocity, &vel("alice", 0.1), wrong.as_ref(), 1)
+            .on_command(
+                decode_command(CommandKind::Velocity, &vel("alice", 0.1)),
+                wrong.as_ref(),
+                1,
+            )
             .unwrap_err();
-        assert_eq!(r.reason, Reason::NotTheHolderSession);
+        assert_eq!(r.reason(), Reason::NotTheHolderSession);
         for action in [
             ControlAction::Renew,
             ControlAction::Release,
@@ -205,9 +225,13 @@ fn another_session_writing_the_holders_id_is_refused() {
     }
     assert!(drained(&mut i).is_empty());
     assert_eq!(i.counters.not_the_holder_session, 8);
-    assert_eq!(i.arbiter.holder(), Some("alice"));
-    i.on_command(CommandKind::Velocity, &vel("alice", 0.1), Some(&t), 3)
-        .unwrap();
+    assert_eq!(i.arbiter.holder(), Some(sid("alice")));
+    i.on_command(
+        decode_command(CommandKind::Velocity, &vel("alice", 0.1)),
+        Some(&t),
+        3,
+    )
+    .unwrap();
     assert_eq!(drained(&mut i).len(), 1);
 }
 
@@ -225,7 +249,7 @@ fn any_estop_put_stops_the_robot_whatever_its_payload() {
         &big,
     ];
     for p in payloads {
-        let a = i.on_command(CommandKind::Estop, p, None, 1).unwrap();
+        let a = put(&mut i, CommandKind::Estop, p, None, 1).unwrap();
         let out = drained(&mut i);
         assert_eq!(out.len(), 1);
         assert_eq!(out[0].mode(), Ok(CommandMode::Estop));
@@ -241,7 +265,7 @@ fn any_estop_put_stops_the_robot_whatever_its_payload() {
     assert_eq!(i.counters.estops_with_invalid_payload, 6);
     // Also without a core link: an e-stop is never held back.
     i.set_core(CoreLink::Lost);
-    i.on_command(CommandKind::Estop, b"", None, 2).unwrap();
+    put(&mut i, CommandKind::Estop, b"", None, 2).unwrap();
     assert_eq!(drained(&mut i)[0].mode(), Ok(CommandMode::Estop));
 }
 
@@ -271,7 +295,7 @@ fn decode_errors_are_invalid_payload_and_limits_out_of_range() {
     ];
     for (p, reason) in cases {
         let r = cmd(&mut i, CommandKind::Velocity, p, 1).unwrap_err();
-        assert_eq!(r.reason, reason, "{:?}", String::from_utf8_lossy(p));
+        assert_eq!(r.reason(), reason, "{:?}", String::from_utf8_lossy(p));
     }
 }
 
@@ -282,7 +306,7 @@ fn without_the_core_nothing_moves_and_control_is_frozen() {
     assert_eq!(i.set_core(CoreLink::Lost), Some(CoreLink::Live));
     assert_eq!(i.set_core(CoreLink::Lost), None);
     let r = cmd(&mut i, CommandKind::Velocity, &vel("alice", 0.1), 1).unwrap_err();
-    assert_eq!(r.reason, Reason::CoreLost);
+    assert_eq!(r.reason(), Reason::CoreLost);
     for action in [ControlAction::Renew, ControlAction::Acquire] {
         let d = i.on_control(&request("alice", action), Some(&t), token(9), 2);
         assert_eq!((d.reply.granted, d.refused), (false, Some(Reason::CoreLost)));
@@ -315,7 +339,7 @@ fn a_watchdog_stop_of_a_motion_needs_a_renew_before_moving_again() {
         "an edge, not a level"
     );
     let r = cmd(&mut i, CommandKind::Velocity, &vel("alice", 0.1), 2).unwrap_err();
-    assert_eq!(r.reason, Reason::CommandTimeout);
+    assert_eq!(r.reason(), Reason::CommandTimeout);
     let d = i.on_control(&request("alice", ControlAction::Renew), Some(&t), token(9), 3);
     assert!(d.reply.granted);
     cmd(&mut i, CommandKind::Velocity, &vel("alice", 0.1), 4).unwrap();
@@ -325,8 +349,52 @@ fn a_watchdog_stop_of_a_motion_needs_a_renew_before_moving_again() {
 fn bad_operator_ids_never_reach_the_arbiter() {
     for id in ["", &"x".repeat(40), "a/b", "opA ", "é", "*"] {
         let body = serde_json::json!({"operator": id, "action": "acquire"}).to_string();
-        let e = ControlRequest::decode(body.as_bytes()).unwrap_err();
+        let e = decode_control(body.as_bytes()).unwrap_err();
         assert_eq!(e.field, "operator", "{id:?}");
     }
-    assert!(ControlRequest::decode(br#"{"operator":"op_A-1","action":"acquire"}"#).is_ok());
+    assert!(decode_control(br#"{"operator":"op_A-1","action":"acquire"}"#).is_ok());
+}
+
+#[test]
+fn refusals_keep_their_order_fields_and_sentences() {
+    let mut i = ingress();
+    let fast = vel("bob", 50.0);
+    // Too fast and not in control: arbitration is checked before the limits.
+    let r = cmd(&mut i, CommandKind::Velocity, &fast, 0).unwrap_err();
+    assert_eq!(
+        (r.reason(), r.field()),
+        (Reason::RejectedNotInControl, "operator")
+    );
+    assert_eq!(
+        r.message(),
+        "nobody holds control: acquire it first (query cdpr/<robot>/control)"
+    );
+    assert_eq!((r.operator, r.kind), (Some(sid("bob")), CommandKind::Velocity));
+    acquire(&mut i, "bob", 0);
+    let r = cmd(&mut i, CommandKind::Velocity, &fast, 1).unwrap_err();
+    assert_eq!(
+        (r.reason(), r.field()),
+        (Reason::OutOfRangeCommand, "plate_linear_velocity")
+    );
+    assert_eq!(
+        r.message(),
+        format!("plate_linear_velocity is {}", Reason::OutOfRangeCommand)
+    );
+    // Without the core, the core link is named first, whatever else is wrong.
+    i.set_core(CoreLink::Lost);
+    let r = cmd(&mut i, CommandKind::Velocity, &fast, 2).unwrap_err();
+    assert_eq!((r.reason(), r.field()), (Reason::CoreLost, ""));
+    assert_eq!(
+        r.message(),
+        "the bridge hears no core (lost): nothing is forwarded"
+    );
+    // A payload that does not decode names no operator.
+    let r = cmd(&mut i, CommandKind::Hold, b"{", 3).unwrap_err();
+    assert_eq!(
+        (r.reason(), r.operator, r.seq),
+        (Reason::InvalidPayload, None, None)
+    );
+    assert!(matches!(r.refusal, Refusal::Malformed(_)));
+    assert_eq!(i.counters.commands_rejected, 4);
+    assert_eq!(i.counters.refused_core_lost, 1);
 }
