@@ -15,14 +15,15 @@
 //!   and the core's overrun counter and period jitter before and during.
 //!
 //! `cargo bench -p cdpr-zenoh --bench remote` (env `CDPR_PING_ITERS`, default 5,000;
-//! `CDPR_CMD_ITERS`, default 1,000; `CDPR_FANOUT_SECS`).
+//! `CDPR_CMD_ITERS`, default 1,000; `CDPR_FANOUT_SECS`; `CDPR_BENCH_PORT`, default 17801, and
+//! 17802 for the bridge; `CDPR_BENCH_PREFIX`, the iceoryx2 prefix, default `bench-remote`).
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use cdpr_rt::ipc::{node, ClientPorts};
-use cdpr_rt::msgs::{isolated_config, CommandMode, ServiceNames, Telemetry};
+use cdpr_rt::msgs::{isolated_config, CommandMode, SafetyState, ServiceNames, Telemetry};
 use cdpr_rt::{SimDrive, TickConfig};
 use cdpr_zenoh::{BridgeOptions, Client, Role, ZenohOptions};
 use zenoh::Wait;
@@ -32,6 +33,12 @@ fn env(name: &str, default: usize) -> usize {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
+}
+
+/// The first of the two loopback ports (raw ping, then the bridge): `CDPR_BENCH_PORT`,
+/// default 17801, so that a run can stay out of another system's ports.
+fn port_base() -> usize {
+    env("CDPR_BENCH_PORT", 17801)
 }
 
 fn stats(label: &str, v: &mut [u64]) -> (u64, u64) {
@@ -60,8 +67,9 @@ fn peer(listen: Option<&str>, connect: Option<&str>) -> zenoh::Session {
 
 /// (a) raw Zenoh ping-pong.
 fn raw_zenoh(iters: usize) -> Vec<u64> {
-    let a = peer(Some("tcp/127.0.0.1:17801"), None);
-    let b = peer(None, Some("tcp/127.0.0.1:17801"));
+    let ep = format!("tcp/127.0.0.1:{}", port_base());
+    let a = peer(Some(&ep), None);
+    let b = peer(None, Some(&ep));
     let pong_pub = b.declare_publisher("bench/pong").wait().unwrap();
     let _echo = b
         .declare_subscriber("bench/ping")
@@ -107,7 +115,8 @@ fn main() {
         "/../../configs/lifting-loops.toml"
     )))
     .unwrap();
-    let ice = isolated_config("bench-remote").unwrap();
+    let prefix = std::env::var("CDPR_BENCH_PREFIX").unwrap_or_else(|_| "bench-remote".into());
+    let ice = isolated_config(&prefix).unwrap();
     let names = ServiceNames::new(&robot.name).unwrap();
     let home = cdpr_model::Vector3::new(2.0, 1.75, 1.6);
     {
@@ -125,7 +134,7 @@ fn main() {
             cdpr_rt::run::run_core(&robot, cfg, &names, &ice).unwrap();
         });
     }
-    let ep = "tcp/127.0.0.1:17802";
+    let ep: &'static str = format!("tcp/127.0.0.1:{}", port_base() + 1).leak();
     let stop = Arc::new(AtomicBool::new(false));
     {
         let (robot, ice, names, stop) = (robot.clone(), ice.clone(), names.clone(), stop.clone());
@@ -156,6 +165,18 @@ fn main() {
         local.receive_telemetry(&mut t).unwrap();
         std::thread::sleep(Duration::from_millis(5));
     }
+    // A core started beside a running drive latches `restarted` (issue 17): reset it, as
+    // an operator would, before measuring anything.
+    let start = Instant::now();
+    while t.is_some_and(|t| t.safety_state() == Ok(SafetyState::Restarted)) {
+        op.reset().unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+        local.receive_telemetry(&mut t).unwrap();
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "the restart latch does not clear"
+        );
+    }
 
     // (b) command → setpoint.
     let mut lat = Vec::with_capacity(cmd_iters);
@@ -180,7 +201,8 @@ fn main() {
             }
             std::hint::spin_loop();
             if start.elapsed() > Duration::from_secs(2) {
-                panic!("no telemetry in mode {want:?} 2 s after the put");
+                let state = t.map(|t| (t.safety_state(), t.reason()));
+                panic!("no telemetry in mode {want:?} 2 s after the put (safety state, reason: {state:?})");
             }
         }
         if i >= 20 {
