@@ -30,7 +30,7 @@ impl ConfigArg {
             }
             None => Ok((
                 Robot::default_robot(),
-                cdpr_model::config::DEFAULT_CONFIG_TOML.to_string(),
+                cdpr_model::geometry::config::DEFAULT_CONFIG_TOML.to_string(),
             )),
         }
     }

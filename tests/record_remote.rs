@@ -161,7 +161,7 @@ fn small_recording(path: &Path, robot: &str) {
         software_version: "test".into(),
         robot: robot.into(),
         config_path: "(embedded default)".into(),
-        config_toml: cdpr_model::config::DEFAULT_CONFIG_TOML.into(),
+        config_toml: cdpr_model::geometry::config::DEFAULT_CONFIG_TOML.into(),
         start_time_ns: 1_000_000_000,
     };
     let model = cdpr_model::Robot::default_robot();
@@ -279,7 +279,7 @@ fn play_to_zenoh_starts_paused_and_is_steered_by_queries_never_sending_setpoints
     assert_eq!(status.holder, None);
     let config = observer.config().unwrap();
     assert_eq!(config.robot, robot);
-    assert_eq!(config.toml, cdpr_model::config::DEFAULT_CONFIG_TOML);
+    assert_eq!(config.toml, cdpr_model::geometry::config::DEFAULT_CONFIG_TOML);
 
     let s = query(&session, robot, &PlayerRequest::seek(1.0));
     assert_eq!((s.position_s, s.paused), (1.0, true));

@@ -2,7 +2,7 @@
 //! files it writes and what must hold in them whatever the physics does (row counts, finite
 //! values, the desired rates being the trajectory's), and clear errors for bad input.
 
-use cdpr_model::trajectory::Trajectory;
+use cdpr_model::control::trajectory::Trajectory;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;

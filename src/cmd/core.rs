@@ -10,8 +10,8 @@
 
 use crate::args::{parse_floats, ConfigArg};
 use anyhow::{Context, Result};
+use cdpr_model::control::trajectory::Trajectory;
 use cdpr_model::control::ControllerKind;
-use cdpr_model::trajectory::Trajectory;
 use cdpr_model::{Robot, Vector3};
 use cdpr_rt::msgs::ServiceNames;
 use cdpr_rt::rt::RtRequest;

@@ -2,8 +2,8 @@
 //! are commanded for `R = I`, and the least-tilt alternative from inverse kinetostatics.
 
 use crate::cmd::fmt::{rows, v3, vec};
+use cdpr_model::geometry::rotation::rpy_of;
 use cdpr_model::kinetostatics::{equilibrium_report, EquilibriumReport};
-use cdpr_model::rotation::rpy_of;
 use cdpr_model::{Robot, Vector3};
 use serde_json::{json, Value};
 

@@ -154,7 +154,7 @@ pub fn run(a: PlayArgs) -> Result<()> {
             ),
             None => (
                 Robot::default_robot(),
-                cdpr_model::config::DEFAULT_CONFIG_TOML.to_string(),
+                cdpr_model::geometry::config::DEFAULT_CONFIG_TOML.to_string(),
             ),
         })
     };

@@ -3,7 +3,7 @@
 use crate::args::{parse_floats, ConfigArg};
 use crate::cmd::fmt::{matrix_table, points, rows, v3, vec};
 use anyhow::{Context, Result};
-use cdpr_model::rotation::{rpy_of, theta_e};
+use cdpr_model::geometry::rotation::{rpy_of, theta_e};
 use cdpr_model::tension::{Method, Mode, TensionResult, TensionSolver};
 use cdpr_model::{condition_number, condition_number_6x8, condition_number_9x8, Pose, Robot, Vector3};
 use serde_json::{json, Value};

@@ -3,9 +3,9 @@
 
 use crate::args::ConfigArg;
 use anyhow::{Context, Result};
+use cdpr_model::control::trajectory::Trajectory;
 use cdpr_model::control::ControllerKind;
 use cdpr_model::sim::{SimOptions, SimSummary, Simulation, Tick, N_COLUMNS};
-use cdpr_model::trajectory::Trajectory;
 use cdpr_plot::Series;
 use serde_json::{json, Value};
 use std::io::Write;

@@ -3,7 +3,7 @@
 use crate::args::{parse_counts, parse_floats, ConfigArg};
 use anyhow::{Context, Result};
 use cdpr_design::workspace::{evaluate, Grid, PointResult, Summary};
-use cdpr_model::rotation::rot_rpy;
+use cdpr_model::geometry::rotation::rot_rpy;
 use cdpr_model::tension::{Method, Mode};
 use cdpr_model::{Matrix3, Robot, Vector3};
 use serde_json::json;

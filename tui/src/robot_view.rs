@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use cdpr_model::kinematics::Pose;
+use cdpr_model::geometry::kinematics::Pose;
 use cdpr_model::tension::{Mode as TensionMode, TensionSolver};
 use cdpr_model::{Matrix3, Robot, Vector3, N_CABLES, N_LOOPS};
 

@@ -45,7 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         software_version: env!("CARGO_PKG_VERSION").to_string(),
         robot: robot.name.clone(),
         config_path: "(embedded default)".into(),
-        config_toml: cdpr_model::config::DEFAULT_CONFIG_TOML.into(),
+        config_toml: cdpr_model::geometry::config::DEFAULT_CONFIG_TOML.into(),
         start_time_ns: start,
     };
     let f = BufWriter::new(std::fs::File::create(&out)?);

@@ -7,9 +7,9 @@
 //! (<https://docs.foxglove.dev/docs/visualization/message-schemas>), limited to the fields
 //! written here. Times are `{sec, nsec}`; quaternions `{x, y, z, w}`.
 
+use cdpr_model::geometry::rotation::matrix_of;
 use cdpr_model::{Matrix3, Robot, Vector3, N_CABLES};
 use cdpr_msgs::{DriveFeedback, Telemetry};
-use cdpr_rt::convert::matrix_of;
 use serde_json::{json, Value};
 
 /// Schema name of the frame transforms.

@@ -13,7 +13,7 @@ fn session() -> SessionInfo {
         software_version: "test".into(),
         robot: "creator".into(),
         config_path: "(embedded default)".into(),
-        config_toml: cdpr_model::config::DEFAULT_CONFIG_TOML.into(),
+        config_toml: cdpr_model::geometry::config::DEFAULT_CONFIG_TOML.into(),
         start_time_ns: 1_000,
     }
 }

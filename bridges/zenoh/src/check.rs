@@ -49,7 +49,7 @@ pub fn check_pose(
     let inside_bounds = (0..3).all(|i| robot.workspace_min[i] <= p[i] && p[i] <= robot.workspace_max[i]);
     let r = req
         .orientation
-        .map(|q| cdpr_rt::convert::matrix_of(&q))
+        .map(|q| cdpr_model::geometry::rotation::matrix_of(&q))
         .unwrap_or_else(cdpr_model::Matrix3::identity);
     let mut reply = PoseCheckReply {
         reachable: false,

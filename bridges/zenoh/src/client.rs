@@ -65,7 +65,7 @@ impl Client {
     /// (the bridge stops the robot if it vanishes while that operator holds control).
     pub fn connect(config: zenoh::Config, robot: &str, operator: Option<&str>) -> Result<Self, ClientError> {
         if let Some(id) = operator {
-            if cdpr_msgs::OperatorCommand::new(id, 0, 0).is_err() {
+            if crate::source::SourceId::parse(id).is_err() {
                 return Err(ClientError::BadId(id.to_string()));
             }
         }

@@ -4,8 +4,8 @@
 //! `R_S = N_S / ((n_x+1)(n_y+1)(n_z+1))`. Points are visited x fastest, then y, then z, so
 //! point `i` has indices `(i % (n_x+1), (i / (n_x+1)) % (n_y+1), i / ((n_x+1)(n_y+1)))`.
 
-use cdpr_model::kinematics::Pose;
-use cdpr_model::robot::Robot;
+use cdpr_model::geometry::kinematics::Pose;
+use cdpr_model::geometry::robot::Robot;
 use cdpr_model::tension::{Method, Mode, TensionResult, TensionSolver};
 use cdpr_model::{Matrix3, Vector3};
 

@@ -8,12 +8,12 @@
 //! The robot is the shipped default. The path circles the point near the workspace centre
 //! whose least-tilt equilibrium is stable and tilts least (printed at start).
 
+use cdpr_model::control::trajectory::Trajectory;
 use cdpr_model::control::{ControlInput, ControlOutput, Controller, TaskController};
 use cdpr_model::kinetostatics::{
     forward, forward_cold, inverse, inverse_sphere_center, ForwardOptions, ForwardSolution, InverseOptions,
     InverseSolution,
 };
-use cdpr_model::trajectory::Trajectory;
 use cdpr_model::{Robot, Vector3, Vector8};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;

@@ -8,9 +8,9 @@
 //!
 //! `cargo bench -p cdpr-model --bench simulate`
 
+use cdpr_model::control::trajectory::Trajectory;
 use cdpr_model::control::ControllerKind;
 use cdpr_model::sim::{SimOptions, Simulation, Tick};
-use cdpr_model::trajectory::Trajectory;
 use cdpr_model::Robot;
 use std::hint::black_box;
 use std::path::Path;

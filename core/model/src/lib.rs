@@ -8,26 +8,18 @@
 //! real-time loop, bridges, UI) call into this crate. Per-pose functions work on
 //! fixed-size nalgebra types and never allocate.
 
-pub mod config;
 pub mod control;
 pub mod error;
-pub mod kinematics;
+pub mod geometry;
 pub mod kinetostatics;
-pub mod robot;
-pub mod rotation;
-pub mod safety;
-pub mod shaping;
 pub mod sim;
 pub mod tension;
-pub mod trajectory;
-pub mod wahba;
-pub mod wrist;
 
-pub use config::RobotConfig;
 pub use error::{ConfigError, ModelError};
-pub use kinematics::{Cables, Eval, Pose, Twist};
-pub use robot::{Arrangement, Robot};
-pub use wrist::{Wrist, WristParams};
+pub use geometry::config::RobotConfig;
+pub use geometry::kinematics::{Cables, Eval, Pose, Twist};
+pub use geometry::robot::{Arrangement, Robot};
+pub use geometry::wrist::{Wrist, WristParams};
 
 /// Number of cables (and winches).
 pub const N_CABLES: usize = 8;

@@ -34,7 +34,7 @@ fn embedded_default_is_creator_toml() {
     let mut embedded = Robot::default_robot();
     embedded.name.clone_from(&from_file.name);
     assert_eq!(embedded, from_file);
-    assert!((embedded.wrist.params.alpha - cdpr_model::wrist::isotropic_alpha()).abs() < 1e-12);
+    assert!((embedded.wrist.params.alpha - cdpr_model::geometry::wrist::isotropic_alpha()).abs() < 1e-12);
 }
 
 #[test]
@@ -104,7 +104,7 @@ fn arrangement_change_moves_the_loops_with_the_anchors() {
 
 #[test]
 fn creator_sim_section_spells_out_the_defaults() {
-    let text = cdpr_model::config::DEFAULT_CONFIG_TOML;
+    let text = cdpr_model::geometry::config::DEFAULT_CONFIG_TOML;
     let cut = text.find("[sim]").expect("creator.toml has a [sim] section");
     let without = Robot::from_toml_str(&text[..cut], "creator without [sim]").unwrap();
     assert_eq!(without.sim, Robot::default_robot().sim);

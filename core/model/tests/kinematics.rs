@@ -1,7 +1,7 @@
 //! Physics checks of the kinematic/static model: finite differences of `q` against
 //! `q_dot = -W^T xi`, frame invariance, and the wrench/equilibrium bookkeeping.
 
-use cdpr_model::rotation::{exp_so3, rot_rpy, theta_e};
+use cdpr_model::geometry::rotation::{exp_so3, rot_rpy, theta_e};
 use cdpr_model::{Pose, Robot, Twist, Vector3, Vector8};
 use proptest::prelude::*;
 

@@ -1,7 +1,7 @@
 //! The per-pose model evaluation allocates nothing: a counting global allocator watches
 //! 10,000 evaluations (lengths, `W`, `J_w`-based rows, wrench, `q`, rates, conditions).
 
-use cdpr_model::rotation::{rpy_of, theta_e};
+use cdpr_model::geometry::rotation::{rpy_of, theta_e};
 use cdpr_model::{Pose, Robot, Twist, Vector3};
 
 mod common;

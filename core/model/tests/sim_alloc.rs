@@ -2,10 +2,11 @@
 //! 10,000 steps of the servos, encoders, wrist (sticking and slipping), IMU, PRNG, trajectory
 //! sampling and the assembled plant.
 
+use cdpr_model::control::trajectory::Trajectory;
+use cdpr_model::geometry::rotation::log_so3;
 use cdpr_model::sim::{
-    log_so3, Encoder, FixedPlate, Imu, ImuTruth, Plant, Rng, SimParams, WinchServos, WristInput, WristSim,
+    Encoder, FixedPlate, Imu, ImuTruth, Plant, Rng, SimParams, WinchServos, WristInput, WristSim,
 };
-use cdpr_model::trajectory::Trajectory;
 use cdpr_model::{Matrix3, Pose, Robot, Vector3, Vector8};
 use std::path::Path;
 

@@ -2,9 +2,9 @@
 //! (inverse kinetostatics each tick, held commands), the plate model (warm, fallen, failed
 //! and recovered forward solves, the support) and the plant, over complete runs.
 
+use cdpr_model::control::trajectory::Trajectory;
 use cdpr_model::control::ControllerKind;
 use cdpr_model::sim::{SimOptions, Simulation};
-use cdpr_model::trajectory::Trajectory;
 use cdpr_model::Robot;
 use std::path::Path;
 

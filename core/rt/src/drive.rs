@@ -8,17 +8,17 @@
 //! positions and rates (and whatever sensors it has, behind the `valid` bits). The core
 //! never knows which drive it talks to.
 
+use cdpr_model::control::trajectory::Setpoint;
 use cdpr_model::control::{AnyController, ControlInput, ControlOutput, Controller, ControllerKind};
 use cdpr_model::kinetostatics::{ForwardOptions, Guess};
 use cdpr_model::sim::{check_start, KinetostaticPlate, Plant, PlateError};
-use cdpr_model::trajectory::Setpoint;
 use cdpr_model::{Matrix3, Robot, Vector3, Vector8};
 use cdpr_msgs::{DriveFeedback, DriveSetpoint, Truth};
 
-use cdpr_model::rotation::theta_e;
+use cdpr_model::geometry::rotation::theta_e;
 use cdpr_model::sim::PlantOutput;
 
-use crate::tick::quaternion_of;
+use cdpr_model::geometry::rotation::quaternion_of;
 
 /// A drive that received no setpoint for this long (ns) brakes, as if `ENABLE` were clear,
 /// until the next enabled setpoint. ASSUMPTION: 20 core ticks at 1 kHz; long beside the

@@ -5,7 +5,7 @@
 //! drive process does and the simulated one; [`ipc`], the iceoryx2 ports that move payloads
 //! in and out of them; and [`run`], the loops of `cdpr core` and `cdpr sim`.
 
-pub mod convert;
+mod convert;
 pub mod drive;
 pub mod ipc;
 pub mod rt;

@@ -15,10 +15,10 @@
 //! 2. **commands**: each one is validated (`cdpr-msgs`), stale sequences are refused, e-stop,
 //!    reset and hold go to the safety state machine, and the newest valid motion command
 //!    becomes the active one. A refused command only produces an event naming the field;
-//! 3. **safety** (`cdpr_model::safety`): follow, stop at the deceleration limit, or hold
+//! 3. **safety** (`cdpr_model::control::safety`): follow, stop at the deceleration limit, or hold
 //!    (before the drive's first valid feedback: wait at rest, disabled, reason
 //!    `feedback_lost`, without latching a fault);
-//! 4. **shaping** (`cdpr_model::shaping`): the active command, or a stop, becomes a plate
+//! 4. **shaping** (`cdpr_model::control::shaping`): the active command, or a stop, becomes a plate
 //!    position/velocity and a sphere rate within the velocity and acceleration limits;
 //! 5. **workspace**: the shaped position must lie in the config's box with a capacity margin
 //!    (plate mode, `R = I`: the static workspace of `docs/model.md`) of at least the safety
@@ -58,15 +58,15 @@
 //! another mode, or a safety stop, ends trajectory mode (a stop mid-playback reports
 //! `trajectory_finished` with the safety reason).
 
+use cdpr_model::control::safety::{Decision, Safety, SafetyConfig, SafetyState as ModelState};
+use cdpr_model::control::shaping::{ShapeLimits, Shaper};
+use cdpr_model::control::trajectory::{Setpoint, Trajectory};
 use cdpr_model::control::{
     AnyController, CommandStatus, ControlInput, ControlOutput, Controller, ControllerKind,
 };
+use cdpr_model::geometry::rotation::{exp_so3, theta_e};
 use cdpr_model::kinetostatics::{ForwardOptions, ForwardSolution, Guess, PlateEstimator};
-use cdpr_model::rotation::{exp_so3, theta_e};
-use cdpr_model::safety::{Decision, Safety, SafetyConfig, SafetyState as ModelState};
-use cdpr_model::shaping::{ShapeLimits, Shaper};
 use cdpr_model::tension::{Method, Mode, TensionSolver};
-use cdpr_model::trajectory::{Setpoint, Trajectory};
 use cdpr_model::{Matrix3, Pose, Robot, Vector3, Vector8, N_CABLES, N_LOOPS};
 mod inputs;
 mod lifecycle;
@@ -80,7 +80,7 @@ use stats::LoopStats;
 pub use stats::STATS_WINDOW;
 
 use crate::convert::{arr3, arr8, newer, reason_code, state_code};
-pub use crate::convert::{matrix_of, quaternion_of};
+use cdpr_model::geometry::rotation::{matrix_of, quaternion_of};
 use cdpr_msgs::{
     CommandLimits, CommandMode, DriveFeedback, DriveLimits, DriveSetpoint, Event, EventKind, OperatorCommand,
     Reason, Rejection, Telemetry, SOURCE_ID_LEN,
@@ -528,9 +528,7 @@ impl CoreTick {
                     .map(|f| Vector8::from_column_slice(&f.motor_positions) - self.q_offset - self.bumpless)
                     .unwrap_or_else(Vector8::zeros),
                 // Validated on receipt (finite, unit within the drive limits).
-                sphere_orientation: self
-                    .feedback
-                    .and_then(|f| f.imu_orientation().map(crate::convert::matrix_of)),
+                sphere_orientation: self.feedback.and_then(|f| f.imu_orientation().map(matrix_of)),
                 sphere_gyro: self
                     .feedback
                     .and_then(|f| f.imu_gyro().map(|g| Vector3::from(*g))),

@@ -4,9 +4,9 @@
 mod support;
 
 use cdpr_model::control::ControllerKind;
+use cdpr_model::geometry::rotation::matrix_of;
 use cdpr_model::{Robot, Vector3};
 use cdpr_msgs::{DriveFeedback, OperatorCommand};
-use cdpr_rt::tick::matrix_of;
 use cdpr_rt::{CoreTick, Drive, SimDrive, TickConfig, TickInputs, TickOutputs};
 
 struct Run {
@@ -61,7 +61,7 @@ fn run(robot: &Robot, kind: ControllerKind, v: [f64; 3], w: [f64; 3]) -> Run {
             }
             let r_est = matrix_of(&out.telemetry.estimated_orientation);
             let r_true = matrix_of(&t.plate_orientation);
-            let e = cdpr_model::rotation::theta_e(&(r_est * r_true.transpose())).to_degrees();
+            let e = cdpr_model::geometry::rotation::theta_e(&(r_est * r_true.transpose())).to_degrees();
             acc.estimate_error_deg = acc.estimate_error_deg.max(e);
         }
         if k == ticks {

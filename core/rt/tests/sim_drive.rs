@@ -49,7 +49,7 @@ fn drive_sphere(
     v: [f64; 3],
     w: [f64; 3],
 ) -> (cdpr_model::Vector3, cdpr_model::Vector3, f64) {
-    use cdpr_model::rotation::{exp_so3, theta_e};
+    use cdpr_model::geometry::rotation::{exp_so3, theta_e};
     let robot = support::robot();
     let mut cfg = TickConfig::for_robot(&robot, 1000.0);
     cfg.home = cdpr_model::Vector3::new(2.0, 1.75, 1.6);

@@ -22,12 +22,12 @@ pub const HEIGHT: u16 = 8;
 /// The rotation matrix of a quaternion `[w, x, y, z]`: the loop's own conversion
 /// (normalised, identity for a zero or non-finite quaternion).
 pub fn quat_to_matrix(q: [f64; 4]) -> Matrix3 {
-    cdpr_rt::convert::matrix_of(&q)
+    cdpr_model::geometry::rotation::matrix_of(&q)
 }
 
 /// Roll, pitch, yaw (rad) of a quaternion, with the model's `R = Rz Ry Rx`.
 pub fn rpy_of_quat(q: [f64; 4]) -> [f64; 3] {
-    let v = cdpr_model::rotation::rpy_of(&quat_to_matrix(q));
+    let v = cdpr_model::geometry::rotation::rpy_of(&quat_to_matrix(q));
     [v.x, v.y, v.z]
 }
 

@@ -14,7 +14,7 @@ pub mod rewrite;
 pub mod search;
 pub mod search_eq;
 
-use cdpr_model::robot::{Arrangement, Robot};
+use cdpr_model::geometry::robot::{Arrangement, Robot};
 use cdpr_model::{N_ANCHORS, N_CABLES};
 
 /// Which anchor points the two single cables may use.

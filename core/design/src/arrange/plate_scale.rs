@@ -10,7 +10,7 @@
 //! and the workspace box: the same wrist on a wider plate. The weight of a wider plate is
 //! not modelled.
 
-use cdpr_model::robot::Robot;
+use cdpr_model::geometry::robot::Robot;
 use cdpr_model::N_ANCHORS;
 
 /// A plate scale that cannot be applied.

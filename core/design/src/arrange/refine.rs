@@ -17,7 +17,7 @@
 
 use crate::arrange::search::{search_above, Ranked, SearchOptions};
 use crate::arrange::Enumeration;
-use cdpr_model::robot::Robot;
+use cdpr_model::geometry::robot::Robot;
 use cdpr_model::N_CABLES;
 use std::sync::atomic::AtomicBool;
 

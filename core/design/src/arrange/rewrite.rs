@@ -1,7 +1,7 @@
 //! Rewrites a robot config's text with another cable arrangement, keeping every comment
 //! and every other value as the user wrote them (what `cdpr arrange --write-config` does).
 
-use cdpr_model::robot::Robot;
+use cdpr_model::geometry::robot::Robot;
 use cdpr_model::N_CABLES;
 
 /// Returns `text` with its `[[cables]]` tables and `loops.pairs` replaced by `robot`'s
@@ -71,7 +71,7 @@ pub fn rewrite_arrangement(text: &str, robot: &Robot, note: &[String]) -> String
 mod tests {
     use super::*;
     use crate::arrange::{Enumeration, SingleSet};
-    use cdpr_model::config::DEFAULT_CONFIG_TOML;
+    use cdpr_model::geometry::config::DEFAULT_CONFIG_TOML;
 
     #[test]
     fn rewritten_config_loads_with_the_new_arrangement_and_keeps_the_rest() {

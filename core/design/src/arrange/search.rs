@@ -23,8 +23,8 @@
 use crate::arrange::search_eq::{count_equilibrium, EqShared};
 use crate::arrange::Enumeration;
 use crate::workspace::Grid;
-use cdpr_model::kinematics::{Cables, Eval, Pose};
-use cdpr_model::robot::Robot;
+use cdpr_model::geometry::kinematics::{Cables, Eval, Pose};
+use cdpr_model::geometry::robot::Robot;
 use cdpr_model::tension::{Mode, TensionSolver};
 use cdpr_model::{Matrix3, Matrix9x8, Vector3, Vector8, N_ANCHORS, N_CABLES};
 use rayon::prelude::*;

@@ -31,7 +31,7 @@
 use crate::arrange::search::{boundary_first, Outcome};
 use crate::equilibrium::workspace::feasible;
 use crate::workspace::Grid;
-use cdpr_model::robot::Robot;
+use cdpr_model::geometry::robot::Robot;
 use cdpr_model::Vector3;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicUsize, Ordering};
 

@@ -13,7 +13,7 @@
 //!   the weight are a convex polygon in a plane of `τ` (5 unknowns, 3 equations);
 //! - the moments `Σ (R x_k) × f_k = 0` (anchors `b_i` with forces `τ_g u_i`, the centre of
 //!   mass with the weight) say that `R` is stationary for `tr(R X)`, `X = Σ x_k f_kᵀ`:
-//!   Wahba's problem, four rotations in closed form ([`cdpr_model::wahba`]).
+//!   Wahba's problem, four rotations in closed form ([`cdpr_model::geometry::wahba`]).
 //!
 //! So each tension point of the polygon gives four orientations: the family is four sheets
 //! over the polygon, up to the freezing error. The search:
@@ -52,10 +52,10 @@
 //! (`equilibrium_ws_brute.rs`) checks the rejected points.
 
 use crate::equilibrium::scan::{held, stable_scan, StableFound, SCAN_MAX_TILT};
+use cdpr_model::geometry::robot::Robot;
+use cdpr_model::geometry::rotation::log_so3;
+use cdpr_model::geometry::rotation::{exp_so3, theta_e};
 use cdpr_model::kinetostatics::{inverse_from, InverseOptions, InverseStatus, WarmStart};
-use cdpr_model::robot::Robot;
-use cdpr_model::rotation::{exp_so3, theta_e};
-use cdpr_model::sim::log_so3;
 use cdpr_model::{Matrix3, Vector3, Vector8, Vector9, N_CABLES};
 use nalgebra::SVector;
 use std::f64::consts::PI;

@@ -24,10 +24,10 @@
 //! finds: the stable patches near the bound are small) and the scan covers tilts up to [`SCAN_MAX_TILT`] (a plate
 //! hanging more than 45° off level is no use to an operator), so it costs a few ms a point.
 
-use cdpr_model::kinematics::Pose;
+use cdpr_model::geometry::kinematics::Pose;
+use cdpr_model::geometry::robot::Robot;
+use cdpr_model::geometry::rotation::{exp_so3, theta_e};
 use cdpr_model::kinetostatics::{forward, ForwardOptions, Guess};
-use cdpr_model::robot::Robot;
-use cdpr_model::rotation::{exp_so3, theta_e};
 use cdpr_model::{Matrix3, Vector3, Vector6, Vector8, N_CABLES};
 use nalgebra::{SMatrix, SVD};
 

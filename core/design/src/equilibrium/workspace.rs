@@ -11,7 +11,7 @@
 
 use crate::equilibrium::family::search_family;
 use crate::workspace::Grid;
-use cdpr_model::robot::Robot;
+use cdpr_model::geometry::robot::Robot;
 use cdpr_model::{Matrix3, Vector3, Vector8};
 
 /// What the equilibrium workspace found at one grid point.
@@ -99,7 +99,7 @@ mod brute;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use cdpr_model::kinematics::Pose;
+    use cdpr_model::geometry::kinematics::Pose;
     use cdpr_model::kinetostatics::{
         forward, inverse, ForwardOptions, ForwardSolution, Guess, InverseOptions, InverseSolution,
     };

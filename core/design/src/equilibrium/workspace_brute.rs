@@ -37,9 +37,9 @@
 use super::*;
 use crate::equilibrium::scan::{crossings, groups, tensions_at};
 use crate::workspace::Grid;
-use cdpr_model::kinematics::Pose;
+use cdpr_model::geometry::kinematics::Pose;
+use cdpr_model::geometry::rotation::{exp_so3, theta_e};
 use cdpr_model::kinetostatics::{forward, ForwardOptions, Guess};
-use cdpr_model::rotation::{exp_so3, theta_e};
 
 /// Tension margin (N) a crossing needs to count as in or out of bounds.
 const DELTA: f64 = 0.5;

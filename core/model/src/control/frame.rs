@@ -20,9 +20,9 @@
 //! is where it was commanded, `Δ = I` and the law is exactly the feedforward law it was.
 //! Without a measurement (a drive without encoders, the first tick) `Δ` holds.
 
-use crate::kinematics::Pose;
-use crate::rotation::exp_so3;
-use crate::sim::log_so3;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::rotation::exp_so3;
+use crate::geometry::rotation::log_so3;
 use crate::{Matrix3, Vector3};
 
 /// Time constant (s) of the measured-offset filter. Long beside the winch servos' lag

@@ -28,9 +28,9 @@ use super::{
     WheelIntegrator,
 };
 use super::{CommandStatus, ControlInput, ControlOutput, Controller};
-use crate::kinematics::Pose;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::robot::Robot;
 use crate::kinetostatics::{inverse, InverseOptions, InverseSolution};
-use crate::robot::Robot;
 use crate::{Matrix3, Vector3};
 
 /// Least-tilt equilibrium commands with plate-rotation compensation.

@@ -23,23 +23,30 @@
 //! Both are pure and allocation-free: plain data in ([`ControlInput`], with the tick length
 //! injected), plain data out ([`ControlOutput`], overwritten in place), every piece of
 //! scratch made at construction. Nothing reads a clock.
+//!
+//! Beside the laws, what the real-time tick needs around them: [`trajectory`] (the
+//! fifth-order setpoints a law follows), [`shaping`] (velocity- and acceleration-limited
+//! command shaping) and [`safety`] (the loop's safety state machine).
 
 mod frame;
 mod kinetostatic;
 mod plain;
+pub mod safety;
+pub mod shaping;
 mod task;
 #[cfg(test)]
 mod tests;
+pub mod trajectory;
 
 pub use frame::{MappedFrame, PlateFrame, FRAME_JUMP, FRAME_TIME_CONSTANT};
 pub use kinetostatic::KinetostaticController;
 pub use plain::PlainController;
 pub use task::TaskController;
 
-use crate::kinematics::Pose;
+use crate::control::trajectory::Setpoint;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::robot::Robot;
 use crate::kinetostatics::{InverseOptions, InverseSolution};
-use crate::robot::Robot;
-use crate::trajectory::Setpoint;
 use crate::{Matrix3, Vector3, Vector8};
 use std::fmt;
 use std::str::FromStr;
@@ -429,7 +436,9 @@ pub(crate) fn write_command(robot: &Robot, phi: &Vector3, cmd: &Command, out: &m
 /// cheap and needs no derivative of the optimiser. Zero on the first tick.
 pub(crate) fn plate_rate(prev: Option<Matrix3>, r: &Matrix3, dt: f64, started: bool) -> Vector3 {
     match prev {
-        Some(r0) if started && dt > 0.0 && dt.is_finite() => crate::sim::log_so3(&(r * r0.transpose())) / dt,
+        Some(r0) if started && dt > 0.0 && dt.is_finite() => {
+            crate::geometry::rotation::log_so3(&(r * r0.transpose())) / dt
+        }
         _ => Vector3::zeros(),
     }
 }

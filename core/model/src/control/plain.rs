@@ -10,8 +10,8 @@ use super::WheelIntegrator;
 use super::{
     support_pose, wheel_rates, write_command, Command, CommandStatus, ControlInput, ControlOutput, Controller,
 };
-use crate::kinematics::Pose;
-use crate::robot::Robot;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::robot::Robot;
 use crate::Vector3;
 
 /// Inverse kinematics at `R = I` with open-loop wheel angles.

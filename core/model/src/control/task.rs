@@ -47,11 +47,11 @@ use super::{
     plate_rate, support_pose, write_command, Command, EquilibriumTrack, PlateFrame, WheelIntegrator,
 };
 use super::{CommandStatus, ControlInput, ControlOutput, Controller};
-use crate::kinematics::Pose;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::robot::Robot;
+use crate::geometry::rotation::exp_so3;
+use crate::geometry::rotation::log_so3;
 use crate::kinetostatics::{inverse_sphere_center, InverseOptions, InverseSolution};
-use crate::robot::Robot;
-use crate::rotation::exp_so3;
-use crate::sim::log_so3;
 use crate::{Matrix3, Vector3};
 
 /// Default bandwidth of the orientation loop (1/s), on the fused estimate. Measured on the

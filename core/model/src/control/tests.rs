@@ -2,9 +2,9 @@
 //! asked to do, the feedforward, the support, and what happens when no equilibrium exists.
 
 use super::*;
+use crate::control::trajectory::Trajectory;
+use crate::geometry::rotation::log_so3;
 use crate::kinetostatics::{forward, ForwardOptions, ForwardStatus, Guess};
-use crate::sim::log_so3;
-use crate::trajectory::Trajectory;
 use crate::{Pose, Robot, Vector3, Vector8};
 use std::path::Path;
 

@@ -15,8 +15,8 @@
 //! equilibrium (a numerical failure keeps the last estimate for [`MAX_HOLDS`] updates).
 
 use super::forward::{forward, forward_cold, ForwardOptions, ForwardSolution, Guess};
-use crate::kinematics::Pose;
-use crate::robot::Robot;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::robot::Robot;
 use crate::{Vector3, Vector8};
 
 /// How the last [`PlateEstimator::update`] found the plate.

@@ -19,9 +19,10 @@ use super::relax::relax;
 use super::stability::{stability, Stability};
 use super::system::{Layout, State};
 use super::Scales;
-use crate::kinematics::Pose;
-use crate::robot::Robot;
-use crate::{Matrix3, Vector3, Vector8, N_CABLES};
+use crate::geometry::kinematics::Pose;
+use crate::geometry::robot::Robot;
+use crate::geometry::rotation::gram_schmidt;
+use crate::{Vector3, Vector8, N_CABLES};
 use nalgebra::{Cholesky, SMatrix, SVector};
 
 /// Tensions below this fraction of the weight count as slack (zero within rounding).
@@ -489,13 +490,4 @@ fn zero_slack(t: &mut Vector8, slack: &[bool; N_CABLES]) {
             *ti = 0.0;
         }
     }
-}
-
-/// Re-orthonormalises a rotation drifted by rounding (Gram–Schmidt on the columns: cheap,
-/// and exact enough for a matrix a few ulps from orthonormal).
-pub(crate) fn gram_schmidt(r: &Matrix3) -> Matrix3 {
-    let c0 = r.column(0).normalize();
-    let c1 = (r.column(1) - c0 * c0.dot(&r.column(1))).normalize();
-    let c2 = c0.cross(&c1);
-    Matrix3::from_columns(&[c0, c1, c2])
 }

@@ -20,14 +20,15 @@
 //! (`prefer_stable`). Warm solves keep following the branch they are on and only flag it,
 //! so that a tick never pays for restarts.
 
-use super::forward::{forward, gram_schmidt, ForwardOptions, ForwardSolution, Guess};
+use super::forward::{forward, ForwardOptions, ForwardSolution, Guess};
 use super::sqp::{nearest, row_scales, sqp_step, Problem};
 use super::stability::{stability, Stability};
 use super::system::{Layout, State};
 use super::Scales;
-use crate::kinematics::Pose;
-use crate::robot::Robot;
-use crate::rotation::{exp_so3, theta_e};
+use crate::geometry::kinematics::Pose;
+use crate::geometry::robot::Robot;
+use crate::geometry::rotation::gram_schmidt;
+use crate::geometry::rotation::{exp_so3, theta_e};
 use crate::{Vector3, Vector8, Vector9, N_CABLES};
 
 /// Equilibrium residual (dimensionless, max norm) below which the plate balances.

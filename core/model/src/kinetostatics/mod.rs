@@ -57,7 +57,7 @@ pub use inverse::{
 pub use stability::Stability;
 pub use system::{forward_jacobian, forward_residual, Matrix17, Vector17};
 
-use crate::robot::Robot;
+use crate::geometry::robot::Robot;
 
 /// Characteristic magnitudes that make unknowns and equations dimensionless, so that
 /// tolerances, damping and step limits mean the same thing on any robot.

@@ -24,7 +24,7 @@
 
 use super::system::{col_scales, retract, solver_system, Layout, Matrix17, State, Vector17};
 use super::Scales;
-use crate::robot::Robot;
+use crate::geometry::robot::Robot;
 use crate::{Vector3, Vector8, N_CABLES};
 use nalgebra::{Cholesky, SMatrix, SVector};
 

@@ -21,9 +21,9 @@
 
 use super::system::{cable_blocks, equilibrium, Matrix9x3};
 use super::Scales;
-use crate::kinematics::{Cables, Pose};
-use crate::robot::Robot;
-use crate::rotation::{exp_so3, skew};
+use crate::geometry::kinematics::{Cables, Pose};
+use crate::geometry::robot::Robot;
+use crate::geometry::rotation::{exp_so3, skew};
 use crate::{Matrix3, Vector3, Vector8, Vector9, N_CABLES};
 use nalgebra::{Cholesky, SMatrix, SVector};
 

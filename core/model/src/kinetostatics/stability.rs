@@ -21,7 +21,7 @@
 
 use super::system::{solver_system, Layout, Matrix17, State};
 use super::Scales;
-use crate::robot::Robot;
+use crate::geometry::robot::Robot;
 use crate::{Vector3, Vector8, N_CABLES};
 use nalgebra::{SMatrix, SymmetricEigen};
 

@@ -16,9 +16,9 @@
 
 use super::Scales;
 use crate::error::ModelError;
-use crate::kinematics::{Cables, Pose};
-use crate::robot::Robot;
-use crate::rotation::skew;
+use crate::geometry::kinematics::{Cables, Pose};
+use crate::geometry::robot::Robot;
+use crate::geometry::rotation::skew;
 use crate::{Matrix3, Vector3, Vector8, Vector9, N_CABLES};
 use nalgebra::{SMatrix, SVector};
 
@@ -228,7 +228,7 @@ pub(crate) fn retract(x: &State, y: &Vector17, cs: &Vector17) -> State {
     let dth = Vector3::new(y[3], y[4], y[5]);
     let mut out = *x;
     out.pose.p += dp;
-    out.pose.r = crate::rotation::exp_so3(&dth) * x.pose.r;
+    out.pose.r = crate::geometry::rotation::exp_so3(&dth) * x.pose.r;
     for k in 0..3 {
         out.phi[k] += y[6 + k] * cs[6 + k];
     }

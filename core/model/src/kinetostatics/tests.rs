@@ -3,8 +3,8 @@
 
 use super::system::{col_scales, Layout, State};
 use super::*;
-use crate::kinematics::Pose;
-use crate::rotation::exp_so3;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::rotation::exp_so3;
 use crate::{Vector3, Vector8, N_CABLES};
 use nalgebra::{SMatrix, SymmetricEigen};
 

@@ -4,8 +4,8 @@
 use super::sqp::{row_scales, Problem};
 use super::tests::{assert_solves, equilibrium_at, fixture, guess_of, point};
 use super::*;
-use crate::kinematics::Pose;
-use crate::rotation::exp_so3;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::rotation::exp_so3;
 use crate::{Vector3, Vector8, N_CABLES};
 use nalgebra::{SMatrix, SVector};
 
@@ -325,7 +325,7 @@ fn equilibrium_report_shows_the_parasitic_inclination() {
         "theta_e = {}",
         rep.theta_e.to_degrees()
     );
-    assert!((rep.theta_e - crate::rotation::theta_e(&rep.settled.pose.r)).abs() < 1e-15);
+    assert!((rep.theta_e - crate::geometry::rotation::theta_e(&rep.settled.pose.r)).abs() < 1e-15);
     // The inverse alternative balances at p itself, with its own motor coordinates.
     assert!(rep.inverse.feasible);
     assert_eq!(rep.inverse.pose.p, p);

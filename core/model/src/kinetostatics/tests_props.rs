@@ -3,7 +3,7 @@
 
 use super::tests::{assert_solves, fd_jacobian, fixture, guess_of, point};
 use super::*;
-use crate::kinematics::Pose;
+use crate::geometry::kinematics::Pose;
 use crate::{Vector3, Vector8};
 use proptest::prelude::*;
 

@@ -6,7 +6,7 @@ use super::sqp::{row_scales, Problem};
 use super::tests::{fixture, point};
 use super::tests_inverse::{assert_no_lower_tilt_nearby, assert_round_trip};
 use super::*;
-use crate::robot::Robot;
+use crate::geometry::robot::Robot;
 use crate::{Vector3, Vector8, Vector9};
 
 fn problem_at_center<'a>(robot: &'a Robot, x: &Vector3) -> Problem<'a> {

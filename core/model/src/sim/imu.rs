@@ -13,7 +13,7 @@
 
 use super::params::ImuParams;
 use super::rng::Rng;
-use crate::rotation::exp_so3;
+use crate::geometry::rotation::exp_so3;
 use crate::{Matrix3, Vector3};
 
 /// Random stream of the IMU within the simulator seed.

@@ -43,9 +43,9 @@
 
 use super::plant::{FixedPlate, PlateModel, PlateSolution};
 use crate::error::ModelError;
-use crate::kinematics::Pose;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::robot::Robot;
 use crate::kinetostatics::{forward, forward_cold, ForwardOptions, ForwardSolution, ForwardStatus, Guess};
-use crate::robot::Robot;
 use crate::{Vector3, Vector8, N_CABLES};
 
 /// How the last [`PlateModel::solve`] ended.

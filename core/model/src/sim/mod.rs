@@ -61,9 +61,7 @@ pub use params::{
     ImuSection, ServoOrder, ServoParams, ServoSection, SimParams, SimSection, SphereParams, SphereSection,
     SphereShell, DEFAULT_COUNTS_PER_REV,
 };
-pub use plant::{
-    log_so3, wheel_angles_from_loops, FixedPlate, Plant, PlantOutput, PlateModel, PlateSolution,
-};
+pub use plant::{wheel_angles_from_loops, FixedPlate, Plant, PlantOutput, PlateModel, PlateSolution};
 pub use record::{SimSummary, SummaryAccumulator, Tick, N_COLUMNS};
 pub use rng::Rng;
 pub use servo::{Encoder, ServoState, WinchServos};

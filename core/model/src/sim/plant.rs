@@ -13,8 +13,9 @@ use super::params::SimParams;
 use super::servo::{Encoder, ServoState, WinchServos};
 use super::sphere::{SphereState, WristInput, WristSim, WristStep};
 use crate::error::ModelError;
-use crate::kinematics::Pose;
-use crate::robot::Robot;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::robot::Robot;
+use crate::geometry::rotation::log_so3;
 use crate::{Matrix3, Vector3, Vector8, N_LOOPS};
 
 /// What a plate model says for the winches' actual motor coordinates.
@@ -85,36 +86,6 @@ impl PlateModel for FixedPlate {
             tensions: None,
         })
     }
-}
-
-/// Rotation vector of a rotation matrix (inverse of `exp_so3`), for the plate's rate.
-pub fn log_so3(r: &Matrix3) -> Vector3 {
-    let v = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    ) * 0.5;
-    let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let s = v.norm();
-    let th = s.atan2(c);
-    if th < 1e-6 {
-        // sin θ ≈ θ: the skew part is the rotation vector to O(θ³).
-        return v * (1.0 + th * th / 6.0);
-    }
-    if th < std::f64::consts::PI - 1e-6 {
-        return v * (th / s);
-    }
-    // Near π: the axis from the symmetric part, R + I = 2 k kᵀ (up to O(π − θ)).
-    let b = (r + Matrix3::identity()) * 0.5;
-    let col = (0..3)
-        .max_by(|&a, &c| b[(a, a)].total_cmp(&b[(c, c)]))
-        .unwrap_or(0);
-    let mut k: Vector3 = b.column(col).into_owned();
-    k /= k.norm().max(f64::MIN_POSITIVE);
-    if k.dot(&v) < 0.0 {
-        k = -k;
-    }
-    k * th
 }
 
 /// Everything one plant step produces.

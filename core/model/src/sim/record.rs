@@ -8,7 +8,7 @@
 
 use super::kinetostatic_plate::PlateStatus;
 use crate::control::CommandStatus;
-use crate::kinematics::Pose;
+use crate::geometry::kinematics::Pose;
 use crate::{Vector3, Vector8, N_CABLES};
 
 /// Every signal of one tick (values at the end of the tick).
@@ -139,7 +139,9 @@ impl Tick {
         put(f64::from(u8::from(self.on_support)));
         self.p_des.iter().for_each(|&x| put(x));
         self.pose.p.iter().for_each(|&x| put(x));
-        crate::rotation::rpy_of(&self.pose.r).iter().for_each(|&x| put(x));
+        crate::geometry::rotation::rpy_of(&self.pose.r)
+            .iter()
+            .for_each(|&x| put(x));
         put(self.theta_e);
         put(self.theta_e_cmd);
         self.q_cmd.iter().for_each(|&x| put(x));

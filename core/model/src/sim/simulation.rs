@@ -19,12 +19,12 @@ use super::pipeline::Ring;
 use super::plant::{Plant, PlantOutput};
 use super::record::{SimSummary, SummaryAccumulator, Tick};
 use super::ImuTruth;
+use crate::control::trajectory::{Setpoint, Trajectory};
 use crate::control::{support_pose, AnyController, ControlInput, ControlOutput, Controller, ControllerKind};
-use crate::kinematics::Pose;
+use crate::geometry::kinematics::Pose;
+use crate::geometry::robot::Robot;
+use crate::geometry::rotation::theta_e;
 use crate::kinetostatics::{ForwardOptions, Guess, PlateEstimator};
-use crate::robot::Robot;
-use crate::rotation::theta_e;
-use crate::trajectory::{Setpoint, Trajectory};
 use crate::{Matrix3, Vector3, Vector8};
 
 /// How to run a simulation.

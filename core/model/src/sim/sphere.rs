@@ -23,8 +23,8 @@
 
 use super::contact::{self, ContactSolution};
 use super::params::{CasterParams, ContactParams, SimParams};
-use crate::rotation::exp_so3;
-use crate::wrist::Wrist;
+use crate::geometry::rotation::exp_so3;
+use crate::geometry::wrist::Wrist;
 use crate::{Matrix3, Vector3};
 
 /// Plate motion and wheel rates for one step (values at the end of the step).

@@ -2,7 +2,7 @@
 //! the sphere with and without slip, the IMU, and the `[sim]` config section.
 
 use super::*;
-use crate::rotation::{exp_so3, rot_rpy};
+use crate::geometry::rotation::{exp_so3, rot_rpy};
 use crate::{Matrix3, Robot, Vector3, Vector8};
 
 fn robot() -> Robot {

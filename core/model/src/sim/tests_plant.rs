@@ -2,7 +2,8 @@
 //! trajectory through servos, loops, wheels and contacts to the IMU.
 
 use super::*;
-use crate::trajectory::Trajectory;
+use crate::control::trajectory::Trajectory;
+use crate::geometry::rotation::log_so3;
 use crate::{Matrix3, Pose, Robot, Vector3, Vector8};
 use std::path::Path;
 
@@ -68,7 +69,7 @@ fn run_trajectory1(params: &SimParams) -> Run {
         max_err,
         rms_err: (sq / n as f64).sqrt(),
         slipped,
-        orientation_err: crate::rotation::theta_e(&(end.transpose() * tr.sphere_end())),
+        orientation_err: crate::geometry::rotation::theta_e(&(end.transpose() * tr.sphere_end())),
         gyro_bits,
     }
 }
@@ -93,11 +94,11 @@ fn log_inverts_exp() {
     for _ in 0..2000 {
         let w = rng.gaussian3();
         let w = w * (rng.uniform() * 3.1 / w.norm().max(1e-9));
-        let back = log_so3(&crate::rotation::exp_so3(&w));
+        let back = log_so3(&crate::geometry::rotation::exp_so3(&w));
         assert!((back - w).norm() < 1e-7, "{w} vs {back}");
     }
     let tiny = Vector3::new(1e-9, -2e-9, 3e-10);
-    assert!((log_so3(&crate::rotation::exp_so3(&tiny)) - tiny).norm() < 1e-20);
+    assert!((log_so3(&crate::geometry::rotation::exp_so3(&tiny)) - tiny).norm() < 1e-20);
     assert_eq!(log_so3(&Matrix3::identity()), Vector3::zeros());
 }
 

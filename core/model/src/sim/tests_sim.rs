@@ -4,9 +4,9 @@
 //! kinetostatic law holds the plate, the unstable start of Trajectory 2).
 
 use super::*;
+use crate::control::trajectory::Trajectory;
 use crate::control::{CommandStatus, ControllerKind};
 use crate::kinetostatics::{ForwardOptions, Guess};
-use crate::trajectory::Trajectory;
 use crate::{Pose, Robot, Vector3, Vector8};
 use std::path::Path;
 
@@ -187,7 +187,7 @@ fn an_unstable_start_falls_to_a_stable_equilibrium() {
     plate.require_stable = false;
     let s = plate.solve(&q0, &Vector3::zeros()).unwrap();
     assert_eq!(plate.report().stable, Some(false));
-    assert!(crate::rotation::theta_e(&s.pose.r) < 10f64.to_radians());
+    assert!(crate::geometry::rotation::theta_e(&s.pose.r) < 10f64.to_radians());
 }
 
 #[test]

@@ -1,8 +1,8 @@
 //! The task (end-effector) controller on the simulator, beside the other two laws.
 
 use super::*;
+use crate::control::trajectory::Trajectory;
 use crate::control::ControllerKind;
-use crate::trajectory::Trajectory;
 use crate::Robot;
 use std::path::Path;
 

@@ -16,7 +16,7 @@
 
 use super::system::{decompose, Decomp, Limits};
 use super::{system_of, Mode, TensionSolver};
-use crate::kinematics::Eval;
+use crate::geometry::kinematics::Eval;
 
 #[path = "capacity_lp.rs"]
 mod lp;

@@ -29,8 +29,8 @@ mod tests;
 #[cfg(test)]
 mod tests_props;
 
-use crate::kinematics::Eval;
-use crate::robot::Robot;
+use crate::geometry::kinematics::Eval;
+use crate::geometry::robot::Robot;
 use crate::{Vector3, Vector8, Vector9};
 use std::fmt;
 use std::str::FromStr;

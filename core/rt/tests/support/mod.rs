@@ -29,7 +29,9 @@ impl Rig {
         Self::with_trajectories(Vec::new())
     }
 
-    pub fn with_trajectories(trajectories: Vec<(String, cdpr_model::trajectory::Trajectory)>) -> Self {
+    pub fn with_trajectories(
+        trajectories: Vec<(String, cdpr_model::control::trajectory::Trajectory)>,
+    ) -> Self {
         let robot = robot();
         let mut cfg = TickConfig::for_robot(&robot, 1000.0);
         cfg.home = cdpr_model::Vector3::new(2.0, 1.75, 1.6);
@@ -92,6 +94,6 @@ plate_position = [2.07, 1.75, 1.6]
 sphere = "still"
 "#;
 
-pub fn move_trajectory() -> cdpr_model::trajectory::Trajectory {
-    cdpr_model::trajectory::Trajectory::from_toml_str(MOVE, "move").unwrap()
+pub fn move_trajectory() -> cdpr_model::control::trajectory::Trajectory {
+    cdpr_model::control::trajectory::Trajectory::from_toml_str(MOVE, "move").unwrap()
 }

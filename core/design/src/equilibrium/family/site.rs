@@ -3,9 +3,9 @@
 
 use super::{Vector5, MAX_NEWTON};
 use crate::equilibrium::scan::{groups, held, StableFound};
-use cdpr_model::robot::Robot;
-use cdpr_model::rotation::{exp_so3, skew};
-use cdpr_model::wahba::stationary_rotations;
+use cdpr_model::geometry::robot::Robot;
+use cdpr_model::geometry::rotation::{exp_so3, skew};
+use cdpr_model::geometry::wahba::stationary_rotations;
 use cdpr_model::{Matrix3, Vector3, Vector8, N_CABLES};
 use nalgebra::{SMatrix, SVector};
 

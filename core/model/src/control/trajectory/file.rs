@@ -7,7 +7,7 @@
 
 use super::{Segment, Trajectory};
 use crate::error::ConfigError;
-use crate::rotation::rot_rpy;
+use crate::geometry::rotation::rot_rpy;
 use crate::{Matrix3, Vector3};
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer};

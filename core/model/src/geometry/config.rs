@@ -141,6 +141,6 @@ fn default_grid() -> [usize; 3] {
 }
 
 /// The default robot config, embedded so `cdpr` works with no files around it.
-pub const DEFAULT_CONFIG_TOML: &str = include_str!("../../../configs/creator.toml");
+pub const DEFAULT_CONFIG_TOML: &str = include_str!("../../../../configs/creator.toml");
 /// Name shown in messages for the embedded default.
 pub const DEFAULT_CONFIG_ORIGIN: &str = "configs/creator.toml (embedded)";

@@ -3,7 +3,7 @@
 //! target) and every invalid example's message.
 
 use super::*;
-use crate::rotation::{exp_so3, theta_e};
+use crate::geometry::rotation::{exp_so3, theta_e};
 use std::path::{Path, PathBuf};
 
 fn dir() -> PathBuf {
@@ -273,7 +273,7 @@ fn hold_and_zero_angle_segments() {
     let s = tr.sample(2.0);
     assert_eq!(s.segment, 1);
     assert_eq!(s.plate_position, Vector3::new(1.0, 1.0, 1.0));
-    let want = crate::rotation::rot_z(std::f64::consts::FRAC_PI_2);
+    let want = crate::geometry::rotation::rot_z(std::f64::consts::FRAC_PI_2);
     assert!((s.sphere_orientation_target - want).norm() < 1e-15);
 }
 

@@ -24,7 +24,7 @@ mod tests;
 
 pub use file::{PlateMode, RotateEntry, SegmentEntry, SphereEntry, StartEntry, TrajectoryFile};
 
-use crate::rotation::exp_so3;
+use crate::geometry::rotation::exp_so3;
 use crate::{Matrix3, Vector3};
 
 /// The quintic time law: `(s, ds/dτ, d²s/dτ²)` at `τ ∈ [0, 1]` (clamped outside).

@@ -4,9 +4,9 @@
 //! coordinates, wrist Jacobians, the constant wrist block `J_w^-T W_c`), so the model
 //! functions never look anything up or allocate.
 
-use crate::config::RobotConfig;
 use crate::error::ConfigError;
-use crate::wrist::{Wrist, WristParams};
+use crate::geometry::config::RobotConfig;
+use crate::geometry::wrist::{Wrist, WristParams};
 use crate::{Matrix3x8, Vector3, Vector8, N_ANCHORS, N_CABLES, N_LOOPS};
 
 /// Which exit point and which anchor point each cable uses (0-based indices).
@@ -117,15 +117,15 @@ impl Robot {
     /// falls, slack cables and unstable equilibria need.
     #[cfg(test)]
     pub(crate) fn paper_criterion() -> Self {
-        let text = include_str!("../../../configs/paper-criterion.toml");
+        let text = include_str!("../../../../configs/paper-criterion.toml");
         Self::from_toml_str(text, "configs/paper-criterion.toml").expect("paper-criterion.toml is valid")
     }
 
     /// The embedded default robot (`configs/creator.toml`).
     pub fn default_robot() -> Self {
         Self::from_toml_str(
-            crate::config::DEFAULT_CONFIG_TOML,
-            crate::config::DEFAULT_CONFIG_ORIGIN,
+            crate::geometry::config::DEFAULT_CONFIG_TOML,
+            crate::geometry::config::DEFAULT_CONFIG_ORIGIN,
         )
         .expect("the embedded default config is valid (a test checks it)")
     }
@@ -181,7 +181,7 @@ impl Robot {
                     "singular wrist: |det(A / r_s)| = {:.3e} < {:.0e}; the omni-wheels cannot turn \
                      the sphere about every axis (check alpha_deg, beta_deg, gamma_deg)",
                     s.det,
-                    crate::wrist::SINGULAR_DET
+                    crate::geometry::wrist::SINGULAR_DET
                 ),
             )
         })?;
@@ -430,7 +430,7 @@ fn loop_points(cx: &Ctx, v: &[[String; 2]]) -> Result<[[usize; 2]; N_LOOPS], Con
     Ok(out)
 }
 
-fn arrangement(cx: &Ctx, cables: &[crate::config::CableEntry]) -> Result<Arrangement, ConfigError> {
+fn arrangement(cx: &Ctx, cables: &[crate::geometry::config::CableEntry]) -> Result<Arrangement, ConfigError> {
     if cables.len() != N_CABLES {
         return Err(cx.err(
             "cables",

@@ -79,6 +79,111 @@ pub fn orthonormalize(r: &Matrix3) -> Matrix3 {
     m
 }
 
+/// Rotation vector of a rotation matrix (inverse of `exp_so3`), for the plate's rate.
+pub fn log_so3(r: &Matrix3) -> Vector3 {
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
+    let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let s = v.norm();
+    let th = s.atan2(c);
+    if th < 1e-6 {
+        // sin θ ≈ θ: the skew part is the rotation vector to O(θ³).
+        return v * (1.0 + th * th / 6.0);
+    }
+    if th < std::f64::consts::PI - 1e-6 {
+        return v * (th / s);
+    }
+    // Near π: the axis from the symmetric part, R + I = 2 k kᵀ (up to O(π − θ)).
+    let b = (r + Matrix3::identity()) * 0.5;
+    let col = (0..3)
+        .max_by(|&a, &c| b[(a, a)].total_cmp(&b[(c, c)]))
+        .unwrap_or(0);
+    let mut k: Vector3 = b.column(col).into_owned();
+    k /= k.norm().max(f64::MIN_POSITIVE);
+    if k.dot(&v) < 0.0 {
+        k = -k;
+    }
+    k * th
+}
+
+/// Re-orthonormalises a rotation drifted by rounding (Gram–Schmidt on the columns: cheap,
+/// and exact enough for a matrix a few ulps from orthonormal).
+pub fn gram_schmidt(r: &Matrix3) -> Matrix3 {
+    let c0 = r.column(0).normalize();
+    let c1 = (r.column(1) - c0 * c0.dot(&r.column(1))).normalize();
+    let c2 = c0.cross(&c1);
+    Matrix3::from_columns(&[c0, c1, c2])
+}
+
+/// `[w, x, y, z]` of a rotation matrix (Shepperd's method).
+pub fn quaternion_of(r: &Matrix3) -> [f64; 4] {
+    let t = r.trace();
+    let q = if t > 0.0 {
+        let s = (t + 1.0).sqrt() * 2.0;
+        [
+            0.25 * s,
+            (r[(2, 1)] - r[(1, 2)]) / s,
+            (r[(0, 2)] - r[(2, 0)]) / s,
+            (r[(1, 0)] - r[(0, 1)]) / s,
+        ]
+    } else if r[(0, 0)] > r[(1, 1)] && r[(0, 0)] > r[(2, 2)] {
+        let s = (1.0 + r[(0, 0)] - r[(1, 1)] - r[(2, 2)]).sqrt() * 2.0;
+        [
+            (r[(2, 1)] - r[(1, 2)]) / s,
+            0.25 * s,
+            (r[(0, 1)] + r[(1, 0)]) / s,
+            (r[(0, 2)] + r[(2, 0)]) / s,
+        ]
+    } else if r[(1, 1)] > r[(2, 2)] {
+        let s = (1.0 + r[(1, 1)] - r[(0, 0)] - r[(2, 2)]).sqrt() * 2.0;
+        [
+            (r[(0, 2)] - r[(2, 0)]) / s,
+            (r[(0, 1)] + r[(1, 0)]) / s,
+            0.25 * s,
+            (r[(1, 2)] + r[(2, 1)]) / s,
+        ]
+    } else {
+        let s = (1.0 + r[(2, 2)] - r[(0, 0)] - r[(1, 1)]).sqrt() * 2.0;
+        [
+            (r[(1, 0)] - r[(0, 1)]) / s,
+            (r[(0, 2)] + r[(2, 0)]) / s,
+            (r[(1, 2)] + r[(2, 1)]) / s,
+            0.25 * s,
+        ]
+    };
+    if q[0] < 0.0 {
+        [-q[0], -q[1], -q[2], -q[3]]
+    } else {
+        q
+    }
+}
+
+/// The rotation matrix of a quaternion `[w, x, y, z]`, normalised first (so a slightly
+/// off-unit sample still gives a rotation); a zero or non-finite one gives the identity,
+/// so a display or a check never turns a bad sample into NaNs.
+pub fn matrix_of(q: &[f64; 4]) -> Matrix3 {
+    let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let [w, x, y, z] = if n > 0.0 && n.is_finite() {
+        q.map(|c| c / n)
+    } else {
+        [1.0, 0.0, 0.0, 0.0]
+    };
+    Matrix3::new(
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,7 +5,7 @@
 //! allocates (a counting-allocator test holds us to it).
 
 use crate::error::ModelError;
-use crate::robot::Robot;
+use crate::geometry::robot::Robot;
 use crate::{Matrix3, Matrix6x8, Matrix9x8, Vector3, Vector8, Vector9, N_CABLES};
 
 /// Plate pose: O1 in F0 and `R = 0R1`.
@@ -20,7 +20,7 @@ impl Pose {
     pub fn from_rpy(p: Vector3, roll: f64, pitch: f64, yaw: f64) -> Self {
         Self {
             p,
-            r: crate::rotation::rot_rpy(roll, pitch, yaw),
+            r: crate::geometry::rotation::rot_rpy(roll, pitch, yaw),
         }
     }
     /// Pose at `p` with `R = I`.
