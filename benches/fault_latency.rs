@@ -1,4 +1,4 @@
-//! Fault-to-stop latencies of the live system (issue 17), beside their documented bounds:
+//! Fault-to-stop latencies of the live system, beside their documented bounds:
 //! real `cdpr sim` and `cdpr core` processes on their own iceoryx2 prefix, a fault injected
 //! (SIGKILL, SIGTERM, an e-stop) while the plate moves at 0.1 m/s, and the time until the
 //! reaction is seen: in the core's telemetry, or in the simulated drive's ground truth

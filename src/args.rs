@@ -1,6 +1,7 @@
 //! Argument pieces shared by several subcommands: the robot config and vector parsing.
 
 use anyhow::{bail, Context, Result};
+use cdpr_model::sim::SimParams;
 use cdpr_model::Robot;
 use std::path::PathBuf;
 
@@ -13,10 +14,23 @@ pub struct ConfigArg {
 }
 
 impl ConfigArg {
+    /// The robot; its `[sim]` section is checked too, so that every command refuses a
+    /// config with a bad key anywhere in it.
     pub fn load(&self) -> Result<Robot> {
+        Ok(self.load_plant()?.0)
+    }
+
+    /// The robot and its plant's parameters (the `[sim]` section, `SimParams`).
+    pub fn load_plant(&self) -> Result<(Robot, SimParams)> {
+        let (robot, text) = self.load_with_text()?;
+        let origin = self.origin();
+        Ok((robot, SimParams::from_toml_str(&text, &origin)?))
+    }
+
+    fn origin(&self) -> String {
         match &self.config {
-            Some(p) => Ok(Robot::load(p)?),
-            None => Ok(Robot::default_robot()),
+            Some(p) => p.display().to_string(),
+            None => cdpr_model::geometry::config::DEFAULT_CONFIG_ORIGIN.to_string(),
         }
     }
 

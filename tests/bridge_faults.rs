@@ -1,5 +1,5 @@
 //! What the bridge does when a process dies or freezes, over real Zenoh sessions on
-//! 127.0.0.1 against `cdpr core`, `cdpr sim` and `cdpr bridge` (issue 17, items 4 and 7):
+//! 127.0.0.1 against `cdpr core`, `cdpr sim` and `cdpr bridge`:
 //! a killed core is announced, reported and refused, and its return announced; a frozen
 //! operator loses control with its lease (at most 5 s) and cannot move the robot when it
 //! wakes; after a command-watchdog stop the holder must renew before moving again; a killed

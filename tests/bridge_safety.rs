@@ -1,5 +1,5 @@
 //! Who may move the robot, over real Zenoh sessions on 127.0.0.1 against `cdpr core`,
-//! `cdpr sim` and `cdpr bridge` (issue 17, items 1, 2, 8 and the bridge's part of 9):
+//! `cdpr sim` and `cdpr bridge`:
 //! control bound to the session that acquired it, operator ids validated and backed by a
 //! liveliness token, every put on `cmd/estop` an e-stop, decode errors named as such and
 //! `check` refusing what `cmd/pose` refuses. Ports 18110..18119; one system at a time;

@@ -1,4 +1,4 @@
-//! Issue 17, items 3 and 9: a core killed (SIGKILL) while an operator streams velocity, and
+//! a core killed (SIGKILL) while an operator streams velocity, and
 //! restarted beside the still-running simulated drive, must not move the robot — not back to
 //! its home (the old code pulled the plate 0.46 m there), not on the operator's stream —
 //! until the operator resets; after the reset it moves from where the plate is, without a
@@ -188,7 +188,7 @@ fn a_restarted_core_holds_where_the_plate_is_until_reset_and_a_stopped_core_brak
     reader.join().unwrap();
 }
 
-/// Issue 17, item 6, live: an operator flooding a velocity into the workspace boundary.
+/// Live: an operator flooding a velocity into the workspace boundary.
 /// The old code stopped the setpoint dead there (11–45 m/s² measured against a_max =
 /// 1 m/s²); now it decelerates into it. Accelerations from finite differences of the
 /// commanded position over the telemetry samples received (a few ms apart; exact for the

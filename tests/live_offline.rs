@@ -1,4 +1,4 @@
-//! Issue 16, "live = offline": the paper's Trajectories 2 and 3 and the workspace tour run
+//! Live = offline: the paper's Trajectories 2 and 3 and the workspace tour run
 //! through the live system — `cdpr up --headless --record` (core, simulated drive, bridge
 //! and recorder as separate processes), each played by `cdpr teleop trajectory NAME` over
 //! Zenoh as a remote operator would — and the figures `cdpr simulate` prints are computed
@@ -12,8 +12,8 @@
 //! - the true tension margin's minimum within 3 N: servo lag on cables of ~70 N/mm stiffness
 //!   turns 0.04 mm of timing difference into 3 N;
 //! - the RMS sphere-rate error per axis within 2× the offline one + 0.3 deg/s: a noise
-//!   floor (gyro noise, slip), not a systematic error — a frame error, as in issue 16's
-//!   defect 1, is tens of deg/s;
+//!   floor (gyro noise, slip), not a systematic error — a frame error, as in the old
+//!   live sphere-rate defect, is tens of deg/s;
 //! - Trajectory 1 is not run (see [`TRAJECTORIES`]).
 
 mod support;

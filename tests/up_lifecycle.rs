@@ -1,4 +1,4 @@
-//! Issue 17, item 9: `cdpr up` killed with SIGKILL must not leave its core, drive and bridge
+//! `cdpr up` killed with SIGKILL must not leave its core, drive and bridge
 //! running under init (the old code did: a second `cdpr up` then read the old system's
 //! telemetry and failed on the port); the children stop in a controlled way, the core
 //! braking the robot. And `cdpr up` refuses, with a clear message, to start beside a live

@@ -12,6 +12,7 @@ use crate::args::{parse_floats, ConfigArg};
 use anyhow::{Context, Result};
 use cdpr_model::control::trajectory::Trajectory;
 use cdpr_model::control::ControllerKind;
+use cdpr_model::sim::SimParams;
 use cdpr_model::{Robot, Vector3};
 use cdpr_rt::msgs::ServiceNames;
 use cdpr_rt::rt::RtRequest;
@@ -47,6 +48,8 @@ pub struct ProcessArgs {
 
 pub struct Process {
     pub robot: Robot,
+    /// The config's `[sim]` (what `cdpr sim` simulates; checked for every process).
+    pub plant: SimParams,
     pub names: ServiceNames,
     pub home: Vector3,
     pub config: cdpr_rt::ipc::Config,
@@ -58,7 +61,7 @@ impl ProcessArgs {
             self.rate.is_finite() && self.rate > 0.0,
             "--rate must be a positive number"
         );
-        let robot = self.config.load()?;
+        let (robot, plant) = self.config.load_plant()?;
         let name = self.robot.clone().unwrap_or_else(|| robot.name.clone());
         let names = ServiceNames::new(&name).with_context(|| format!("robot name `{name}`"))?;
         let home = match &self.home {
@@ -72,6 +75,7 @@ impl ProcessArgs {
         let config = cdpr_rt::ipc::config(prefix.as_deref())?;
         Ok(Process {
             robot,
+            plant,
             names,
             home,
             config,

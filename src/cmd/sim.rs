@@ -12,7 +12,7 @@ pub struct SimArgs {
 
 pub fn run(a: SimArgs) -> Result<()> {
     let p = a.process.resolve()?;
-    let mut drive = SimDrive::new(&p.robot, p.home, a.process.controller)?;
+    let mut drive = SimDrive::new(&p.robot, &p.plant, p.home, a.process.controller)?;
     let cycles = cdpr_rt::run::run_drive(&mut drive, a.process.rate, &p.names, &p.config)?;
     eprintln!("cdpr sim: stopped after {cycles} cycles");
     Ok(())

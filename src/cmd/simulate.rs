@@ -49,9 +49,10 @@ pub struct SimulateArgs {
 }
 
 pub fn run(a: SimulateArgs) -> Result<()> {
-    let robot = a.config.load()?;
+    let (robot, plant) = a.config.load_plant()?;
     let tr = Trajectory::load(&a.trajectory)?;
     let opts = SimOptions {
+        plant,
         controller: a.controller,
         rate_hz: a.rate,
         noise: !a.no_noise,
@@ -86,7 +87,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     plot_rates(&rates_png, &title, &rows, &summary)?;
     plot_plate(&plate_png, &title, &rows, &summary)?;
     plot_sphere(&sphere_png, &title, &rows, &summary)?;
-    let seed = a.seed.unwrap_or(robot.sim.seed);
+    let seed = a.seed.unwrap_or(plant.seed);
     let files = [&csv, &rates_png, &plate_png, &sphere_png];
     let doc = summary_json(&a, &robot.name, &tr, &summary, seed, wall, &files);
     let js = a.out.join("summary.json");

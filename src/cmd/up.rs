@@ -181,7 +181,7 @@ impl System {
 
 /// Makes the child receive SIGTERM when this process dies, however it dies (SIGKILL
 /// included): it then stops as on Ctrl-C, the core bringing the robot to rest and braking,
-/// instead of running on under init (issue 17, item 9). Linux `PR_SET_PDEATHSIG`; the
+/// instead of running on under init. Linux `PR_SET_PDEATHSIG`; the
 /// signal is tied to the thread that spawned, which is this process's main thread.
 fn stop_with_parent(cmd: &mut Command) {
     use std::os::unix::process::CommandExt;

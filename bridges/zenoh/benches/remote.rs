@@ -1,4 +1,4 @@
-//! Remote latency and fan-out of the Zenoh bridge (issue 6), everything in this process on
+//! Remote latency and fan-out of the Zenoh bridge, everything in this process on
 //! loopback and an isolated iceoryx2 prefix: the core loop (`cdpr_rt::run::run_core`, 1 kHz)
 //! and the simulated drive in threads, the bridge (`run_bridge`) in a thread, and Zenoh
 //! peer sessions for the operators.
@@ -122,7 +122,13 @@ fn main() {
     {
         let (robot, ice, names) = (robot.clone(), ice.clone(), names.clone());
         std::thread::spawn(move || {
-            let mut drive = SimDrive::new(&robot, home, Default::default()).unwrap();
+            let mut drive = SimDrive::new(
+                &robot,
+                &cdpr_model::sim::SimParams::default(),
+                home,
+                Default::default(),
+            )
+            .unwrap();
             cdpr_rt::run::run_drive(&mut drive, 1000.0, &names, &ice).unwrap();
         });
     }
@@ -165,7 +171,7 @@ fn main() {
         local.receive_telemetry(&mut t).unwrap();
         std::thread::sleep(Duration::from_millis(5));
     }
-    // A core started beside a running drive latches `restarted` (issue 17): reset it, as
+    // A core started beside a running drive latches `restarted`: reset it, as
     // an operator would, before measuring anything.
     let start = Instant::now();
     while t.is_some_and(|t| t.safety_state() == Ok(SafetyState::Restarted)) {

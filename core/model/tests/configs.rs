@@ -1,6 +1,7 @@
 //! Every robot config in `configs/` loads; every file in `configs/invalid/` fails with the
 //! message its first line promises (`# expect: ...`).
 
+use cdpr_model::sim::SimParams;
 use cdpr_model::{ConfigError, Robot};
 use std::path::{Path, PathBuf};
 
@@ -25,6 +26,7 @@ fn every_robot_config_loads() {
     for f in files {
         let r = Robot::load(&f).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(r.a.len(), 8);
+        SimParams::load(&f).unwrap_or_else(|e| panic!("{e}"));
     }
 }
 
@@ -48,7 +50,11 @@ fn every_invalid_config_fails_with_its_message() {
             .next()
             .and_then(|l| l.strip_prefix("# expect: "))
             .unwrap_or_else(|| panic!("{}: first line must be `# expect: <message>`", f.display()));
-        let err = Robot::load(&f).expect_err(&format!("{} should be refused", f.display()));
+        // The robot and its plant's `[sim]` are validated by their own layers; a file is
+        // refused by whichever finds the fault.
+        let err = Robot::load(&f)
+            .and_then(|_| SimParams::load(&f))
+            .expect_err(&format!("{} should be refused", f.display()));
         let msg = err.to_string();
         assert!(
             msg.contains(expect),
@@ -106,6 +112,7 @@ fn arrangement_change_moves_the_loops_with_the_anchors() {
 fn creator_sim_section_spells_out_the_defaults() {
     let text = cdpr_model::geometry::config::DEFAULT_CONFIG_TOML;
     let cut = text.find("[sim]").expect("creator.toml has a [sim] section");
-    let without = Robot::from_toml_str(&text[..cut], "creator without [sim]").unwrap();
-    assert_eq!(without.sim, Robot::default_robot().sim);
+    let without = SimParams::from_toml_str(&text[..cut], "creator without [sim]").unwrap();
+    assert_eq!(without, SimParams::default_robot());
+    assert_eq!(without, SimParams::default());
 }

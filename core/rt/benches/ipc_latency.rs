@@ -1,4 +1,4 @@
-//! IPC latency (issue 5), all on an isolated iceoryx2 prefix (`cdpr_msgs::isolated_config`),
+//! IPC latency, all on an isolated iceoryx2 prefix (`cdpr_msgs::isolated_config`),
 //! two threads busy-polling (this VM has 2 vCPUs, so each thread has a core):
 //!
 //! - (a) raw iceoryx2: `OperatorCommand` (240 B) ping, `DriveSetpoint` (152 B) pong, default

@@ -1,4 +1,4 @@
-//! Loop jitter of the 1 kHz core loop (issue 5): the `run_core` loop (receive, `CoreTick::step`,
+//! Loop jitter of the 1 kHz core loop: the `run_core` loop (receive, `CoreTick::step`,
 //! publish, `node.wait` to the next period) on an isolated iceoryx2 prefix, with a
 //! `SimDrive` thread at 1 kHz (the `run_drive` loop) and a client thread sending a velocity
 //! command every 20 ms that moves the plate back and forth. Every tick's start is recorded:
@@ -52,7 +52,13 @@ fn run(config: &Config, secs: f64, spin: bool, rt: bool, robot_name: &str) -> Ru
     // The drive (SimDrive) at 1 kHz.
     let drive = {
         let (config, names, stop) = (config.clone(), names.clone(), stop.clone());
-        let mut sim = SimDrive::new(&robot, cfg.home, cfg.controller).unwrap();
+        let mut sim = SimDrive::new(
+            &robot,
+            &cdpr_model::sim::SimParams::default(),
+            cfg.home,
+            cfg.controller,
+        )
+        .unwrap();
         std::thread::spawn(move || {
             if rt {
                 let g = cdpr_rt::rt::apply(&RtRequest {

@@ -1,4 +1,4 @@
-//! Tick compute time of `CoreTick::step` (issue 5): every tick does the command, safety,
+//! Tick compute time of `CoreTick::step`: every tick does the command, safety,
 //! shaping, workspace check, inverse kinetostatics, forward estimate and telemetry, while a
 //! velocity command (one per tick, like a 1 kHz teleop stream) moves the plate back and forth
 //! on configs/lifting-loops.toml. Each tick is timed on its own; a perfect drive reports the

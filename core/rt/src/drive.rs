@@ -11,7 +11,7 @@
 use cdpr_model::control::trajectory::Setpoint;
 use cdpr_model::control::{AnyController, ControlInput, ControlOutput, Controller, ControllerKind};
 use cdpr_model::kinetostatics::{ForwardOptions, Guess};
-use cdpr_model::sim::{check_start, KinetostaticPlate, Plant, PlateError};
+use cdpr_model::sim::{check_start, KinetostaticPlate, Plant, PlateError, SimParams};
 use cdpr_model::{Matrix3, Robot, Vector3, Vector8};
 use cdpr_msgs::{DriveFeedback, DriveSetpoint, Truth};
 
@@ -64,7 +64,12 @@ pub enum SimStartError {
 impl SimDrive {
     /// A simulator at rest where the core commands `home` with `controller` (so the first
     /// setpoints do not jump), with the config's `[sim]` parameters.
-    pub fn new(robot: &Robot, home: Vector3, controller: ControllerKind) -> Result<Self, SimStartError> {
+    pub fn new(
+        robot: &Robot,
+        plant: &SimParams,
+        home: Vector3,
+        controller: ControllerKind,
+    ) -> Result<Self, SimStartError> {
         let mut c = AnyController::new(controller, robot);
         let mut out = ControlOutput::at_rest(Vector8::zeros());
         let setpoint = Setpoint {
@@ -95,7 +100,7 @@ impl SimDrive {
         }
         let guess = Guess::from_pose(robot, &out.pose, &out.phi, &Vector3::zeros());
         let plate = KinetostaticPlate::new(robot, ForwardOptions::default(), guess);
-        let plant = match Plant::new(robot, &robot.sim, plate, out.q_cmd, &Matrix3::identity()) {
+        let plant = match Plant::new(robot, plant, plate, out.q_cmd, &Matrix3::identity()) {
             Ok(p) => p,
             Err(e) => match e {},
         };

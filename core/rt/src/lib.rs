@@ -1,6 +1,6 @@
 //! # cdpr-rt
 //!
-//! The real-time core of cdpr (issue 5): [`tick::CoreTick`], one tick of the loop as a pure,
+//! The real-time core of cdpr: [`tick::CoreTick`], one tick of the loop as a pure,
 //! allocation-free function of plain data (testable without processes); [`drive`], what a
 //! drive process does and the simulated one; [`ipc`], the iceoryx2 ports that move payloads
 //! in and out of them; and [`run`], the loops of `cdpr core` and `cdpr sim`.

@@ -1,4 +1,4 @@
-//! [`CoreTick`]: one tick of the core loop (issue 5, item 2) from plain data to plain data.
+//! [`CoreTick`]: one tick of the core loop from plain data to plain data.
 //!
 //! No transport, no clock, no allocation: the loop hands in the injected clock `now_ns`, the
 //! commands that arrived since the last tick and the newest drive feedback

@@ -22,7 +22,7 @@ fn run(robot: &Robot, kind: ControllerKind, v: [f64; 3], w: [f64; 3]) -> Run {
     let mut cfg = TickConfig::for_robot(robot, 1000.0);
     cfg.controller = kind;
     let mut tick = CoreTick::new(robot, cfg);
-    let mut sim = SimDrive::new(robot, cfg.home, kind).unwrap();
+    let mut sim = SimDrive::new(robot, &cdpr_model::sim::SimParams::default(), cfg.home, kind).unwrap();
     let mut fb = DriveFeedback::default();
     let mut out = TickOutputs::default();
     sim.step(0, 1e-3, None, &mut fb);
@@ -132,7 +132,7 @@ fn axes(scale: f64) -> Vec<[f64; 3]> {
     out
 }
 
-/// Defect 1 of issue 16, at its root: on a robot whose least-tilt equilibria are unstable
+/// The live sphere-rate defect, at its root: on a robot whose least-tilt equilibria are unstable
 /// (the old default arrangement) the simulated plate falls off the commanded equilibrium,
 /// and a law that maps sphere rates through the *commanded* orientation turns the sphere
 /// about the wrong axes ([+0.24, +0.02, +0.42] rad/s for 0.5 about x, live). The laws now
@@ -215,7 +215,13 @@ fn tick_timing() {
     .unwrap();
     let cfg = TickConfig::for_robot(&robot, 1000.0);
     let mut tick = CoreTick::new(&robot, cfg);
-    let mut sim = SimDrive::new(&robot, cfg.home, cfg.controller).unwrap();
+    let mut sim = SimDrive::new(
+        &robot,
+        &cdpr_model::sim::SimParams::default(),
+        cfg.home,
+        cfg.controller,
+    )
+    .unwrap();
     let mut fb = DriveFeedback::default();
     let mut out = TickOutputs::default();
     sim.step(0, 1e-3, None, &mut fb);

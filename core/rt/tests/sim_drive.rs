@@ -11,7 +11,13 @@ fn a_velocity_command_moves_the_simulated_plate() {
     let mut cfg = TickConfig::for_robot(&robot, 1000.0);
     cfg.home = cdpr_model::Vector3::new(2.0, 1.75, 1.6);
     let mut tick = CoreTick::new(&robot, cfg);
-    let mut sim = SimDrive::new(&robot, cfg.home, cfg.controller).unwrap();
+    let mut sim = SimDrive::new(
+        &robot,
+        &cdpr_model::sim::SimParams::default(),
+        cfg.home,
+        cfg.controller,
+    )
+    .unwrap();
     let p0 = sim.plate_position();
     let mut fb = DriveFeedback::default();
     let mut out = TickOutputs::default();
@@ -55,7 +61,13 @@ fn drive_sphere(
     cfg.home = cdpr_model::Vector3::new(2.0, 1.75, 1.6);
     cfg.controller = kind;
     let mut tick = CoreTick::new(&robot, cfg);
-    let mut sim = SimDrive::new(&robot, cfg.home, cfg.controller).unwrap();
+    let mut sim = SimDrive::new(
+        &robot,
+        &cdpr_model::sim::SimParams::default(),
+        cfg.home,
+        cfg.controller,
+    )
+    .unwrap();
     let mut fb = DriveFeedback::default();
     let mut out = TickOutputs::default();
     sim.step(0, 1e-3, None, &mut fb);
@@ -126,7 +138,13 @@ fn a_drive_without_setpoints_brakes_after_the_timeout() {
     let mut cfg = TickConfig::for_robot(&robot, 1000.0);
     cfg.home = cdpr_model::Vector3::new(2.0, 1.75, 1.6);
     let mut tick = CoreTick::new(&robot, cfg);
-    let mut sim = SimDrive::new(&robot, cfg.home, cfg.controller).unwrap();
+    let mut sim = SimDrive::new(
+        &robot,
+        &cdpr_model::sim::SimParams::default(),
+        cfg.home,
+        cfg.controller,
+    )
+    .unwrap();
     let mut fb = DriveFeedback::default();
     let mut out = TickOutputs::default();
     sim.step(0, 1e-3, None, &mut fb);

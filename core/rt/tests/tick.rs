@@ -191,7 +191,7 @@ fn feedback_loss_stops_setpoints_until_feedback_and_reset() {
 
 #[test]
 fn the_workspace_clamps_the_setpoint_and_says_so() {
-    // Issue 17, item 6: the setpoint decelerates into the boundary within a_max (the old
+    // the setpoint decelerates into the boundary within a_max (the old
     // code stopped it dead there: 11–45 m/s² measured, 250 m/s² here at 0.25 m/s).
     let mut rig = Rig::new();
     let a_max = rig.tick.config().shape.a_max;
@@ -430,7 +430,7 @@ fn a_trajectory_command_plays_a_loaded_trajectory_and_unknown_ids_are_rejected()
 
 #[test]
 fn a_core_started_against_a_drive_elsewhere_latches_restarted_and_resets_without_a_jump() {
-    // Issue 17, item 3: the drive is 10 cm from this core's home (a previous core moved it).
+    // the drive is 10 cm from this core's home (a previous core moved it).
     let mut rig = Rig::new();
     let robot = support::robot();
     let mut cfg = cdpr_rt::TickConfig::for_robot(&robot, 1000.0);

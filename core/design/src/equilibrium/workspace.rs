@@ -1,4 +1,4 @@
-//! The physical static workspace (issue 9, item 3): the plate positions at which a *stable*
+//! The physical static workspace: the plate positions at which a *stable*
 //! equilibrium with tensions in bounds exists, the plate orientation left free, and the
 //! least tilt `theta_e` it needs there.
 //!

@@ -1,4 +1,4 @@
-//! Brute-force checks of the equilibrium workspace (issue 9): every accepted point really
+//! Brute-force checks of the equilibrium workspace: every accepted point really
 //! has a stable equilibrium in bounds (forward kinetostatics from its motor coordinates,
 //! re-run here), and every rejected point has none within the tilt bound, found by scanning
 //! the plate orientations exhaustively instead of by the family search of the workspace.

@@ -6,7 +6,7 @@
 //! not — an unstable equilibrium the plate fell from, servo lag, a cable at a bound, a model
 //! error — the rate comes out rotated by `R_real R_eqᵀ`, in the worst case (a fallen plate)
 //! by 180° about some axis: the magnitude right, the direction wrong. That was the live
-//! system's sphere-rate defect (issue 16), invisible offline because the offline runs it was
+//! system's sphere-rate defect, invisible offline because the offline runs it was
 //! checked on kept the plate on its support.
 //!
 //! So the laws map through the *measured* plate orientation (forward kinetostatics from the

@@ -3,7 +3,7 @@
 //!
 //! It knows nothing of transports: the loop feeds it the injected clock and what arrived
 //! (commands, feedback, e-stop, reset) and reads back a [`Decision`] and at most one
-//! [`Transition`] per tick for the event stream. Rules (issue 5, "Safety"):
+//! [`Transition`] per tick for the event stream. Rules:
 //! - **command watchdog**: no fresh command for `command_timeout` → controlled stop at the
 //!   deceleration limit, then stopped; a fresh command resumes motion (not a fault);
 //! - **drive feedback lost**: no feedback for `feedback_timeout` → fault: no new setpoints
@@ -11,7 +11,7 @@
 //! - **e-stop**: latched; only an explicit reset clears it (and only while feedback is fresh).
 //!   A category 1 stop: the setpoint decelerates at the limits, then the drive brakes;
 //! - **tension bound about to be violated** (capacity margin below `min_margin`) → stop;
-//! - **restart** (issue 17): a core that starts against a drive that is already somewhere
+//! - **restart**: a core that starts against a drive that is already somewhere
 //!   else than its home, or moving, latches [`SafetyState::Restarted`] and holds there;
 //!   like an e-stop only an explicit reset clears it, so a restarted core never resumes a
 //!   motion on its own (IEC 60204-1 §7.5: no automatic restart after an interruption).

@@ -21,9 +21,11 @@ pub struct RobotConfig {
     pub tension: TensionSection,
     pub winch: WinchSection,
     pub workspace: WorkspaceSection,
-    /// Plant simulator parameters; every key has a default (`sim::SimSection`).
+    /// The plant simulator's `[sim]` section, carried unread: the simulator owns its
+    /// parameters and validates them (`sim::SimParams::from_config`), so the robot's
+    /// geometry does not depend on the simulator.
     #[serde(default)]
-    pub sim: crate::sim::SimSection,
+    pub sim: toml::Table,
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]

@@ -50,8 +50,6 @@ pub struct Robot {
     pub workspace_min: Vector3,
     pub workspace_max: Vector3,
     pub grid: [usize; 3],
-    /// Plant simulator parameters (defaults are documented assumptions).
-    pub sim: crate::sim::SimParams,
     /// `W_c` (3×8).
     pub w_c: Matrix3x8,
     /// `J_w^-T W_c` (3×8, F1): pose independent, so `W_SW = R · wrist_block`.
@@ -233,7 +231,6 @@ impl Robot {
             }
         }
 
-        let sim = cfg.sim.validate(origin)?;
         let mut robot = Robot {
             name: cfg.robot.name.clone(),
             exit_points,
@@ -255,7 +252,6 @@ impl Robot {
             workspace_min,
             workspace_max,
             grid: cfg.workspace.grid,
-            sim,
             w_c: Matrix3x8::zeros(),
             wrist_block: Matrix3x8::zeros(),
         };

@@ -86,7 +86,7 @@ impl PlateEstimator {
         // should be): a single start fails now and then where the plate did not move, near
         // a tension bound or a fold, and concluding "it fell" from that once moved the
         // estimate 179° while the plate stayed on its stable branch (paper-criterion
-        // robot at (2, 1.75, 2.94), issue 16).
+        // robot at (2, 1.75, 2.94)).
         let starts = [self.predicted(), last.map(|l| l.guess()), Some(*seed)];
         let mut best: Option<ForwardSolution> = None;
         for g in starts.iter().flatten() {

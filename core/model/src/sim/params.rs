@@ -6,6 +6,7 @@
 //! throughout; noise densities are per √Hz, random walks per √s.
 
 use crate::error::ConfigError;
+use crate::geometry::config::RobotConfig;
 use serde::Deserialize;
 
 /// `[sim]`: seed and the component tables.
@@ -342,6 +343,51 @@ impl Default for SimParams {
 }
 
 impl SimParams {
+    /// The `[sim]` section of a parsed robot config, checked (every key has a default, an
+    /// unknown one is an error naming it: `sim.servo.bandwith_hz`, say).
+    pub fn from_config(cfg: &RobotConfig, origin: &str) -> Result<Self, ConfigError> {
+        let section: SimSection = serde_path_to_error::deserialize(toml::Value::Table(cfg.sim.clone()))
+            .map_err(|e| ConfigError::Parse {
+                origin: origin.to_string(),
+                // The toml value deserializer appends "in `table`": the path says it.
+                reason: format!(
+                    "sim.{}: {}",
+                    e.path(),
+                    e.inner().to_string().lines().next().unwrap_or_default()
+                ),
+            })?;
+        section.validate(origin)
+    }
+
+    /// The `[sim]` section of a robot config file's text (the rest of the file is only
+    /// parsed, not validated: that is `Robot::from_toml_str`'s job).
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        let cfg: RobotConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            origin: origin.to_string(),
+            reason: e.to_string().trim_end().replace('\n', "\n  "),
+        })?;
+        Self::from_config(&cfg, origin)
+    }
+
+    /// Reads a robot config file and checks its `[sim]` section.
+    pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+            origin: origin.clone(),
+            reason: e.to_string(),
+        })?;
+        Self::from_toml_str(&text, &origin)
+    }
+
+    /// The embedded default robot's plant (`configs/creator.toml`'s `[sim]`).
+    pub fn default_robot() -> Self {
+        Self::from_toml_str(
+            crate::geometry::config::DEFAULT_CONFIG_TOML,
+            crate::geometry::config::DEFAULT_CONFIG_ORIGIN,
+        )
+        .expect("the embedded default config is valid (a test checks it)")
+    }
+
     /// The same plant with a perfect IMU (for tests and noise-free studies).
     pub fn without_noise(mut self) -> Self {
         self.imu = ImuParams::ideal();

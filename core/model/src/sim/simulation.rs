@@ -15,6 +15,7 @@
 //! the controller and plate model); [`Simulation::step`] does not.
 
 use super::kinetostatic_plate::{check_start, KinetostaticPlate, PlateError, PlateStatus};
+use super::params::SimParams;
 use super::pipeline::Ring;
 use super::plant::{Plant, PlantOutput};
 use super::record::{SimSummary, SummaryAccumulator, Tick};
@@ -41,6 +42,9 @@ pub struct SimOptions {
     pub seed: Option<u64>,
     /// Options of the plate model's forward solves.
     pub forward: ForwardOptions,
+    /// The plant's parameters (the config's `[sim]`, `SimParams::from_config`); the default
+    /// is the documented defaults, which the shipped configs spell out.
+    pub plant: SimParams,
 }
 
 impl Default for SimOptions {
@@ -52,6 +56,7 @@ impl Default for SimOptions {
             slip: true,
             seed: None,
             forward: ForwardOptions::default(),
+            plant: SimParams::default(),
         }
     }
 }
@@ -132,7 +137,7 @@ impl Simulation {
                 }
             }
         }
-        let mut params = robot.sim;
+        let mut params = opts.plant;
         if let Some(seed) = opts.seed {
             params.seed = seed;
         }

@@ -122,12 +122,13 @@ fn on_the_support_the_sphere_follows_the_command_within_the_servo_lag() {
 fn weak_contacts_slip_and_lose_rate() {
     // Weak preload (0.3 N per wheel): the torque the sphere needs exceeds the contacts' limit
     // and the wheels slip, as on the prototype; the default preload never slips.
-    let mut weak = Robot::paper_criterion();
-    weak.sim.contact.normal_force = [0.3; 3];
+    let robot = Robot::paper_criterion();
     let tr = trajectory("trajectory1.toml");
     let o = opts(ControllerKind::Plain, 1000.0, false, true);
-    let (ticks, s) = run(&weak, &tr, &o);
-    let (_, good) = run(&Robot::paper_criterion(), &tr, &o);
+    let mut weak = o;
+    weak.plant.contact.normal_force = [0.3; 3];
+    let (ticks, s) = run(&robot, &tr, &weak);
+    let (_, good) = run(&robot, &tr, &o);
     assert!(s.slip_ticks > 0 && good.slip_ticks == 0);
     assert!(ticks.iter().any(|k| k.slipping.iter().any(|&x| x)));
     assert!(
@@ -196,7 +197,7 @@ fn where_the_least_tilt_equilibrium_is_stable_the_kinetostatic_law_holds_the_pla
     // The kinetostatic law keeps the plate there and, compensating the tilt, turns the sphere
     // as asked; the plain law's level command makes the plate turn over (~176 deg). Without
     // the tension margin: the claim is about the least-tilt equilibrium itself.
-    // Regression (issue 16 note): with the measured frame this once gave 50 deg/s, the
+    // Regression: with the measured frame this once gave 50 deg/s, the
     // estimator taking one failed Newton start for a fall (179° away), then 0.6 deg/s, the
     // frame feeding the estimate's encoder jitter forward as a rate.
     let mut robot = Robot::paper_criterion();

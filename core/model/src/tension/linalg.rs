@@ -1,9 +1,9 @@
 //! Small dense linear algebra on fixed-size matrices: Householder QR with the reflectors
 //! kept, triangular solves and a cheap rank certificate.
 //!
-//! Why hand-written: nalgebra's fixed-size SVD costs ~2.5 µs for 6×8, more than the whole
-//! budget of a min-norm solve. A Householder QR of `W_TPᵀ` (8×6) gives the same null
-//! space and minimum-norm particular solution for a few hundred nanoseconds; the SVD is
+//! Why hand-written: nalgebra's fixed-size SVD of a 6×8 matrix costs more than the whole
+//! budget of a min-norm solve (`BENCHMARKS.md`). A Householder QR of `W_TPᵀ` (8×6) gives
+//! the same null space and minimum-norm particular solution for a fraction of it; the SVD is
 //! kept as the fallback for the (rare) case where the QR cannot certify full rank.
 //! Everything lives on the stack and is generic over const sizes, so the same code
 //! serves the 8×6 and 9×8 decompositions and the sub-problems of BVLS and NNLS.

@@ -263,7 +263,7 @@ impl CoreTick {
         true
     }
 
-    /// Step 4½ (issue 17, item 6): look ahead by the braking distance. If the plate could
+    /// Step 4½: look ahead by the braking distance. If the plate could
     /// not stop inside the workspace (with the margin) from this tick's shaped state, the
     /// tick is shaped again from `before` as a controlled stop, so the setpoint decelerates
     /// into the boundary within `a_max` instead of stopping dead at it (11–45 m/s² measured

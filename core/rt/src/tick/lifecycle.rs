@@ -1,4 +1,4 @@
-//! Starting against a running drive (issue 17, item 3), split from `tick.rs` for size.
+//! Starting against a running drive, split from `tick.rs` for size.
 //!
 //! A core that is killed and restarted while the drive keeps running must not command the
 //! robot back to its home: the plate may be a metre away, and the first setpoint would
