@@ -308,5 +308,4 @@ pub fn core_timeout(configured: Duration, latest: Option<&Telemetry>) -> Duratio
 }
 
 #[cfg(test)]
-#[path = "hub_tests.rs"]
 mod tests;

@@ -379,5 +379,4 @@ pub fn lost_message(l: &Lost) -> String {
 }
 
 #[cfg(test)]
-#[path = "ingress_tests.rs"]
 mod tests;

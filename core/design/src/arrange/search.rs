@@ -424,5 +424,4 @@ mod tests {
 }
 
 #[cfg(test)]
-#[path = "search_eq_tests.rs"]
-mod eq_tests;
+mod tests_eq;

@@ -93,8 +93,7 @@ pub fn evaluate(robot: &Robot, grid: &Grid, max_tilt: f64, mut each: impl FnMut(
 }
 
 #[cfg(test)]
-#[path = "workspace_brute.rs"]
-mod brute;
+mod tests_brute;
 
 #[cfg(test)]
 mod tests {

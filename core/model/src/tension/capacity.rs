@@ -18,7 +18,6 @@ use super::system::{decompose, Decomp, Limits};
 use super::{system_of, Mode, TensionSolver};
 use crate::geometry::kinematics::Eval;
 
-#[path = "capacity_lp.rs"]
 mod lp;
 
 /// How far, relative to `max(|t_min|, |t_max|)`, the simplex lets a bound be violated at

@@ -6,7 +6,7 @@ use crate::equilibrium::workspace::evaluate;
 
 fn lifting() -> Robot {
     Robot::from_toml_str(
-        include_str!("../../../../configs/lifting-loops.toml"),
+        include_str!("../../../../../configs/lifting-loops.toml"),
         "lifting-loops",
     )
     .unwrap()

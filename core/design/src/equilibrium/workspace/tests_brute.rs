@@ -48,7 +48,7 @@ const DELTA_TILT: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
 fn lifting() -> Robot {
     Robot::from_toml_str(
-        include_str!("../../../../configs/lifting-loops.toml"),
+        include_str!("../../../../../configs/lifting-loops.toml"),
         "lifting-loops",
     )
     .unwrap()
