@@ -7,11 +7,10 @@ use cdpr_model::kinetostatics::{
 };
 use cdpr_model::{Robot, Vector3};
 
-mod common;
-use common::allocs;
+use cdpr_testing::allocs;
 
 #[global_allocator]
-static GLOBAL: common::Counting = common::Counting;
+static GLOBAL: cdpr_testing::Counting = cdpr_testing::Counting;
 
 /// A robot whose loops lift (the shipped config's geometry, another arrangement), so that
 /// inverse kinetostatics balances along the whole path.

@@ -4,11 +4,10 @@
 use cdpr_model::geometry::rotation::{rpy_of, theta_e};
 use cdpr_model::{Pose, Robot, Twist, Vector3};
 
-mod common;
-use common::allocs;
+use cdpr_testing::allocs;
 
 #[global_allocator]
-static GLOBAL: common::Counting = common::Counting;
+static GLOBAL: cdpr_testing::Counting = cdpr_testing::Counting;
 
 #[test]
 fn model_evaluation_allocates_nothing() {

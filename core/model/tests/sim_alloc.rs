@@ -10,11 +10,10 @@ use cdpr_model::sim::{
 use cdpr_model::{Matrix3, Pose, Robot, Vector3, Vector8};
 use std::path::Path;
 
-mod common;
-use common::allocs;
+use cdpr_testing::allocs;
 
 #[global_allocator]
-static GLOBAL: common::Counting = common::Counting;
+static GLOBAL: cdpr_testing::Counting = cdpr_testing::Counting;
 
 #[test]
 fn simulator_steps_allocate_nothing() {

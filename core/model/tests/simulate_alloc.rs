@@ -8,11 +8,10 @@ use cdpr_model::sim::{SimOptions, Simulation};
 use cdpr_model::Robot;
 use std::path::Path;
 
-mod common;
-use common::allocs;
+use cdpr_testing::allocs;
 
 #[global_allocator]
-static GLOBAL: common::Counting = common::Counting;
+static GLOBAL: cdpr_testing::Counting = cdpr_testing::Counting;
 
 #[test]
 fn simulation_steps_allocate_nothing() {

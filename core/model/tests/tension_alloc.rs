@@ -5,11 +5,10 @@
 use cdpr_model::tension::{Method, Mode, TensionSolver};
 use cdpr_model::{Eval, Pose, Robot, Vector3, Vector8};
 
-mod common;
-use common::allocs;
+use cdpr_testing::allocs;
 
 #[global_allocator]
-static GLOBAL: common::Counting = common::Counting;
+static GLOBAL: cdpr_testing::Counting = cdpr_testing::Counting;
 
 #[test]
 fn tension_distribution_allocates_nothing() {

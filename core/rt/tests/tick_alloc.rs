@@ -1,12 +1,10 @@
 //! No allocation in 10,000 ticks with commands (a trajectory among them) and feedback.
 
 // The counting allocator is the model crate's, shared rather than copied.
-#[path = "../../model/tests/common/mod.rs"]
-mod common;
 mod support;
 
 #[global_allocator]
-static GLOBAL: common::Counting = common::Counting;
+static GLOBAL: cdpr_testing::Counting = cdpr_testing::Counting;
 
 #[test]
 fn ten_thousand_ticks_allocate_nothing() {
@@ -16,7 +14,7 @@ fn ten_thousand_ticks_allocate_nothing() {
     for _ in 0..10 {
         rig.velocity([0.05, 0.0, 0.0]);
     }
-    let before = common::allocs();
+    let before = cdpr_testing::allocs();
     let mut played = (false, false);
     for k in 0..10_000u32 {
         let v = if (k / 2000) % 2 == 0 { 0.05 } else { -0.05 };
@@ -47,7 +45,7 @@ fn ten_thousand_ticks_allocate_nothing() {
             _ => rig.velocity([v, 0.02, 0.0]),
         }
     }
-    let n = common::allocs() - before;
+    let n = cdpr_testing::allocs() - before;
     assert_eq!(n, 0, "{n} allocations in 10,000 ticks");
     assert_eq!(played, (true, true), "the trajectory played");
     assert!(rig.out.telemetry.has(cdpr_msgs::Telemetry::ESTIMATE_VALID));

@@ -1,5 +1,7 @@
+//! # cdpr-testing
+//!
 //! A counting global allocator shared by the `*_alloc` test binaries: each installs it with
-//! `#[global_allocator] static GLOBAL: common::Counting = common::Counting;` and compares
+//! `#[global_allocator] static GLOBAL: cdpr_testing::Counting = cdpr_testing::Counting;` and compares
 //! [`allocs`] before and after the code under test.
 //!
 //! The count is per thread, so the test harness's own threads cannot disturb it.
