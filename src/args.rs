@@ -14,39 +14,37 @@ pub struct ConfigArg {
 }
 
 impl ConfigArg {
-    /// The robot; its `[sim]` section is checked too, so that every command refuses a
-    /// config with a bad key anywhere in it.
+    /// The robot. Its `[sim]` section is checked too (every loader below parses the file
+    /// once and validates both halves), so every command refuses a bad key anywhere.
     pub fn load(&self) -> Result<Robot> {
-        Ok(self.load_plant()?.0)
+        Ok(self.parse()?.0)
     }
 
     /// The robot and its plant's parameters (the `[sim]` section, `SimParams`).
     pub fn load_plant(&self) -> Result<(Robot, SimParams)> {
-        let (robot, text) = self.load_with_text()?;
-        let origin = self.origin();
-        Ok((robot, SimParams::from_toml_str(&text, &origin)?))
-    }
-
-    fn origin(&self) -> String {
-        match &self.config {
-            Some(p) => p.display().to_string(),
-            None => cdpr_model::geometry::config::DEFAULT_CONFIG_ORIGIN.to_string(),
-        }
+        let (robot, plant, _) = self.parse()?;
+        Ok((robot, plant))
     }
 
     /// The robot and the config text it came from (to rewrite it).
     pub fn load_with_text(&self) -> Result<(Robot, String)> {
-        match &self.config {
-            Some(p) => {
-                let text =
-                    std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
-                Ok((Robot::from_toml_str(&text, &p.display().to_string())?, text))
-            }
-            None => Ok((
-                Robot::default_robot(),
-                cdpr_model::geometry::config::DEFAULT_CONFIG_TOML.to_string(),
-            )),
-        }
+        let (robot, _, text) = self.parse()?;
+        Ok((robot, text))
+    }
+
+    fn parse(&self) -> Result<(Robot, SimParams, String)> {
+        use cdpr_model::geometry::config::{DEFAULT_CONFIG_ORIGIN, DEFAULT_CONFIG_TOML};
+        let (text, origin) = match &self.config {
+            Some(p) => (
+                std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?,
+                p.display().to_string(),
+            ),
+            None => (DEFAULT_CONFIG_TOML.to_string(), DEFAULT_CONFIG_ORIGIN.to_string()),
+        };
+        let cfg = cdpr_model::RobotConfig::from_toml_str(&text, &origin)?;
+        let robot = Robot::from_config(&cfg, &origin)?;
+        let plant = SimParams::from_config(&cfg, &origin)?;
+        Ok((robot, plant, text))
     }
 }
 

@@ -23,6 +23,25 @@ pub enum ConfigError {
     },
 }
 
+/// TOML text parsed into a config type, the parser's message (over several lines)
+/// indented under the origin: what every config and trajectory loader does.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Result<T, ConfigError> {
+    toml::from_str(text).map_err(|e| ConfigError::Parse {
+        origin: origin.to_string(),
+        reason: e.to_string().trim_end().replace('\n', "\n  "),
+    })
+}
+
+/// A config file's text and its origin (the path as displayed) for the messages.
+pub(crate) fn read_config(path: &std::path::Path) -> Result<(String, String), ConfigError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+        origin: origin.clone(),
+        reason: e.to_string(),
+    })?;
+    Ok((text, origin))
+}
+
 /// Why a model evaluation could not be carried out at a pose.
 #[derive(Debug, Error, Clone, Copy, PartialEq)]
 pub enum ModelError {

@@ -28,6 +28,14 @@ pub struct RobotConfig {
     pub sim: toml::Table,
 }
 
+impl RobotConfig {
+    /// Parses TOML text (no validation: `Robot::from_config` and `SimParams::from_config`
+    /// check their halves). Parse once and hand the result to both when both are needed.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, crate::error::ConfigError> {
+        crate::error::parse_toml(text, origin)
+    }
+}
+
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSection {

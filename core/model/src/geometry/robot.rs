@@ -93,20 +93,12 @@ pub fn parse_anchor_name(name: &str) -> Option<usize> {
 impl Robot {
     /// Parses and validates TOML text. `origin` (a path, usually) prefixes every message.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
-        let cfg: RobotConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            origin: origin.to_string(),
-            reason: e.to_string().trim_end().replace('\n', "\n  "),
-        })?;
-        Self::from_config(&cfg, origin)
+        Self::from_config(&RobotConfig::from_toml_str(text, origin)?, origin)
     }
 
     /// Reads, parses and validates a file.
     pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
-        let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
-            origin: origin.clone(),
-            reason: e.to_string(),
-        })?;
+        let (text, origin) = crate::error::read_config(path)?;
         Self::from_toml_str(&text, &origin)
     }
 

@@ -362,20 +362,12 @@ impl SimParams {
     /// The `[sim]` section of a robot config file's text (the rest of the file is only
     /// parsed, not validated: that is `Robot::from_toml_str`'s job).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
-        let cfg: RobotConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            origin: origin.to_string(),
-            reason: e.to_string().trim_end().replace('\n', "\n  "),
-        })?;
-        Self::from_config(&cfg, origin)
+        Self::from_config(&RobotConfig::from_toml_str(text, origin)?, origin)
     }
 
     /// Reads a robot config file and checks its `[sim]` section.
     pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
-        let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
-            origin: origin.clone(),
-            reason: e.to_string(),
-        })?;
+        let (text, origin) = crate::error::read_config(path)?;
         Self::from_toml_str(&text, &origin)
     }
 

@@ -229,20 +229,12 @@ impl TrajectoryFile {
 impl Trajectory {
     /// Parses and validates TOML text; `origin` (a path, usually) prefixes every message.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
-        let file: TrajectoryFile = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            origin: origin.to_string(),
-            reason: e.to_string().trim_end().replace('\n', "\n  "),
-        })?;
-        file.validate(origin)
+        crate::error::parse_toml::<TrajectoryFile>(text, origin)?.validate(origin)
     }
 
     /// Reads, parses and validates a trajectory file.
     pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
-        let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
-            origin: origin.clone(),
-            reason: e.to_string(),
-        })?;
+        let (text, origin) = crate::error::read_config(path)?;
         Self::from_toml_str(&text, &origin)
     }
 }
