@@ -15,7 +15,8 @@ mod support;
 use std::time::{Duration, Instant};
 
 use cdpr_rt::ipc::{node, ClientPorts, TruthPort};
-use cdpr_rt::msgs::{isolated_config, OperatorCommand, Reason, SafetyState, ServiceNames, Telemetry, Truth};
+use cdpr_rt::msgs::{OperatorCommand, Reason, SafetyState, ServiceNames, Telemetry, Truth};
+use cdpr_testing::isolated_config;
 use support::{lifting_loops, spawn_lifting_loops, temp_dir, Proc};
 
 /// kill(2) directly: `Proc::signal` runs `kill(1)`, whose start-up would count as latency.

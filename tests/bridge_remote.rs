@@ -19,7 +19,7 @@ const ROBOT: &str = "lifting-loops";
 /// core + sim (+ bridge with `bridge_args`) on an isolated prefix.
 fn system(tag: &str, bridge_args: &[&str]) -> (Vec<Proc>, std::path::PathBuf) {
     let dir = temp_dir(tag);
-    let ice = cdpr_rt::msgs::isolated_config(tag).unwrap();
+    let ice = cdpr_testing::isolated_config(tag).unwrap();
     let prefix = ice.global.prefix.to_string();
     let cfg = lifting_loops();
     let cfg = cfg.to_str().unwrap();

@@ -59,7 +59,7 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 #[test]
 fn a_restarted_core_holds_where_the_plate_is_until_reset_and_a_stopped_core_brakes() {
     let dir = temp_dir("core-restart");
-    let config = cdpr_rt::msgs::isolated_config("core-restart").unwrap();
+    let config = cdpr_testing::isolated_config("core-restart").unwrap();
     let prefix = config.global.prefix.to_string();
     let _sim = spawn_lifting_loops("sim", "sim", &prefix, &dir);
     let core = spawn_lifting_loops("core", "core", &prefix, &dir);
@@ -196,7 +196,7 @@ fn a_restarted_core_holds_where_the_plate_is_until_reset_and_a_stopped_core_brak
 #[test]
 fn the_live_setpoint_decelerates_into_the_workspace_boundary_within_a_max() {
     let dir = temp_dir("clamp-live");
-    let config = cdpr_rt::msgs::isolated_config("clamp-live").unwrap();
+    let config = cdpr_testing::isolated_config("clamp-live").unwrap();
     let prefix = config.global.prefix.to_string();
     let _sim = spawn_lifting_loops("sim", "sim", &prefix, &dir);
     let _core = spawn_lifting_loops("core", "core", &prefix, &dir);

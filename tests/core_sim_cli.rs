@@ -6,7 +6,8 @@
 mod support;
 
 use cdpr_rt::ipc::{node, ClientPorts};
-use cdpr_rt::msgs::{isolated_config, OperatorCommand, Reason, SafetyState, ServiceNames, Telemetry};
+use cdpr_rt::msgs::{OperatorCommand, Reason, SafetyState, ServiceNames, Telemetry};
+use cdpr_testing::isolated_config;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};

@@ -46,7 +46,7 @@ fn rates(log: &Log, from: Instant, to: Instant) -> ([f64; 3], [f64; 3], usize) {
 fn every_dof_moves_the_real_robot_as_commanded() {
     let dir = temp_dir("live-dof");
     let ep = "tcp/127.0.0.1:18301";
-    let ice = cdpr_rt::msgs::isolated_config("live-dof").unwrap();
+    let ice = cdpr_testing::isolated_config("live-dof").unwrap();
     let prefix = ice.global.prefix.to_string();
     let logs = dir.join("children");
     let mut up = Proc::spawn(

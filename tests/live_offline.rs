@@ -1,10 +1,13 @@
-//! Live = offline: the paper's Trajectories 2 and 3 and the workspace tour run
-//! through the live system — `cdpr up --headless --record` (core, simulated drive, bridge
-//! and recorder as separate processes), each played by `cdpr teleop trajectory NAME` over
-//! Zenoh as a remote operator would — and the figures `cdpr simulate` prints are computed
-//! from the recording (telemetry for the sphere rates, the drive's ground truth for the
-//! plate's tilt and the true tensions) and compared with the offline run of the same
-//! trajectory, robot and controller. All three controllers.
+//! Live = offline: the paper's three trajectories and the workspace tour run through the
+//! live system — `cdpr up --headless --record` (core, simulated drive, bridge and recorder
+//! as separate processes), each played by `cdpr teleop trajectory NAME` over Zenoh as a
+//! remote operator would — and the figures `cdpr simulate` prints are computed from the
+//! recording (telemetry for the sphere rates, the drive's ground truth for the plate's
+//! tilt and the true tensions) and compared with the offline run of the same trajectory,
+//! robot and controller. All three controllers. Trajectory 1 keeps the plate on its
+//! support, so it runs in a session of its own in bench mode (`cdpr up --support`: the
+//! simulated plate is clamped there), as the paper's prototype ran it; that session also
+//! checks that a remote plate velocity is refused there (`plate_on_support`).
 //!
 //! Tolerances, and why (the two runs share the model but not the timing: the live core and
 //! drive run on separate clocks, feedback is up to a tick old, the noise draws differ):
@@ -14,27 +17,41 @@
 //! - the RMS sphere-rate error per axis within 2× the offline one + 0.3 deg/s: a noise
 //!   floor (gyro noise, slip), not a systematic error — a frame error, as in the old
 //!   live sphere-rate defect, is tens of deg/s;
-//! - Trajectory 1 is not run (see [`TRAJECTORIES`]).
+//! - on the support (Trajectory 1) no tension is known, live or offline: not compared.
 
 mod support;
 
 use cdpr_record::reader::Recording;
 use cdpr_record::Sample;
-use cdpr_rt::msgs::{EventKind, Stream, Telemetry, Truth};
+use cdpr_rt::msgs::{EventKind, Reason, Stream, Telemetry, Truth};
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::Path;
 use std::time::{Duration, Instant};
 use support::{ok, temp_dir, wait_for, Proc, TIMEOUT};
 
-/// Trajectory 1 is left out: it keeps the plate on its support, and `cdpr sim` has no
-/// support, so live the plate hangs (7.6°) where the laws are told it rests level: 8 deg/s
-/// RMS of sphere-rate error live against 0.16 on the support offline (measured; BENCHMARKS.md).
-/// That is a gap of the simulated drive, not a difference of the core.
-const TRAJECTORIES: [(&str, f64); 3] = [
-    ("trajectory2", 16.0),
-    ("trajectory3", 20.0),
-    ("workspace-tour", 29.0),
+/// A `cdpr up` session: the trajectories it plays (name, duration in s) and the support
+/// of bench mode, if any.
+struct Session {
+    trajectories: &'static [(&'static str, f64)],
+    support: Option<&'static str>,
+}
+
+/// The plate hanging on its cables, then clamped on Trajectory 1's support
+/// (configs/trajectories/trajectory1.toml).
+const SESSIONS: [Session; 2] = [
+    Session {
+        trajectories: &[
+            ("trajectory2", 16.0),
+            ("trajectory3", 20.0),
+            ("workspace-tour", 29.0),
+        ],
+        support: None,
+    },
+    Session {
+        trajectories: &[("trajectory1", 20.0)],
+        support: Some("2,1.75,1.2"),
+    },
 ];
 const CONTROLLERS: [&str; 3] = ["plain", "kinetostatic", "task"];
 
@@ -72,16 +89,16 @@ fn offline(traj: &str, controller: &str, dir: &Path) -> Figures {
 }
 
 /// Telemetry, truth and events of a recording, in file order.
-struct Session {
+struct Recorded {
     telemetry: Vec<Telemetry>,
     truth: HashMap<u32, Truth>,
     windows: Vec<(u64, u64)>,
 }
 
-fn load(path: &Path) -> Session {
+fn load(path: &Path) -> Recorded {
     let rec = Recording::open(path).unwrap();
     let topics = rec.topics_of(&[Stream::Telemetry, Stream::Truth, Stream::Event]);
-    let mut s = Session {
+    let mut s = Recorded {
         telemetry: Vec::new(),
         truth: HashMap::new(),
         windows: Vec::new(),
@@ -109,7 +126,7 @@ fn load(path: &Path) -> Session {
 }
 
 /// The figures of the playback in `window` (core clock), from telemetry and truth.
-fn live(s: &Session, window: (u64, u64), t_min: f64, t_max: f64) -> (Figures, usize) {
+fn live(s: &Recorded, window: (u64, u64), t_min: f64, t_max: f64) -> (Figures, usize) {
     let tel: Vec<&Telemetry> = s
         .telemetry
         .iter()
@@ -131,8 +148,10 @@ fn live(s: &Session, window: (u64, u64), t_min: f64, t_max: f64) -> (Figures, us
         if let Some(tr) = s.truth.get(&t.feedback_sequence) {
             truths += 1;
             theta = theta.max(tr.theta_e.to_degrees());
-            for x in tr.tensions {
-                margin = margin.min((x - t_min).min(t_max - x));
+            if !tr.has(Truth::ON_SUPPORT) {
+                for x in tr.tensions {
+                    margin = margin.min((x - t_min).min(t_max - x));
+                }
             }
         }
     }
@@ -142,37 +161,40 @@ fn live(s: &Session, window: (u64, u64), t_min: f64, t_max: f64) -> (Figures, us
     );
     let f = Figures {
         theta_e_max_deg: theta,
-        tension_margin_min: margin,
+        // No tension known on the support: NaN, as offline.
+        tension_margin_min: if margin.is_finite() { margin } else { f64::NAN },
         rate_rms_deg_s: sq.map(|x| (x / n as f64).sqrt()),
         rate_max_deg_s: max,
     };
     (f, n)
 }
 
-fn run_controller(k: usize, controller: &str, dir: &Path) -> Vec<(String, Figures)> {
-    let ep = format!("tcp/127.0.0.1:{}", 18310 + k);
-    let ice = cdpr_rt::msgs::isolated_config(&format!("liveoff-{controller}")).unwrap();
+/// Session `j` under `controller` (`k`-th): the figures of each trajectory played.
+fn run_session(k: usize, j: usize, controller: &str, dir: &Path) -> Vec<(String, Figures)> {
+    let session = &SESSIONS[j];
+    let ep = format!("tcp/127.0.0.1:{}", 18310 + 3 * j + k);
+    let ice = cdpr_testing::isolated_config(&format!("liveoff-{controller}-{j}")).unwrap();
     let prefix = ice.global.prefix.to_string();
-    let rec = dir.join(format!("{controller}.mcap"));
-    let logs = dir.join(format!("{controller}-children"));
-    let mut up = Proc::spawn(
-        &format!("up-{controller}"),
-        &[
-            "up",
-            "--headless",
-            "--controller",
-            controller,
-            "-l",
-            &ep,
-            "--iceoryx-prefix",
-            &prefix,
-            "--record",
-            rec.to_str().unwrap(),
-            "--log-dir",
-            logs.to_str().unwrap(),
-        ],
-        dir,
-    );
+    let rec = dir.join(format!("{controller}-{j}.mcap"));
+    let logs = dir.join(format!("{controller}-{j}-children"));
+    let mut args = vec![
+        "up",
+        "--headless",
+        "--controller",
+        controller,
+        "-l",
+        &ep,
+        "--iceoryx-prefix",
+        &prefix,
+        "--record",
+        rec.to_str().unwrap(),
+        "--log-dir",
+        logs.to_str().unwrap(),
+    ];
+    if let Some(s) = session.support {
+        args.extend(["--support", s]);
+    }
+    let mut up = Proc::spawn(&format!("up-{controller}-{j}"), &args, dir);
     wait_for("`cdpr up` to be ready", || {
         up.log().contains("Ctrl-C stops everything").then_some(())
     });
@@ -180,7 +202,7 @@ fn run_controller(k: usize, controller: &str, dir: &Path) -> Vec<(String, Figure
     let events =
         cdpr_rt::ipc::ClientPorts::open(&node, &cdpr_rt::msgs::ServiceNames::new("creator").unwrap())
             .unwrap();
-    for (traj, duration) in TRAJECTORIES {
+    for &(traj, duration) in session.trajectories {
         // Long enough to reach the start and play it; stopped once it has finished.
         let secs = (duration + 20.0).to_string();
         let mut teleop = Proc::spawn(
@@ -213,13 +235,46 @@ fn run_controller(k: usize, controller: &str, dir: &Path) -> Vec<(String, Figure
         }
         teleop.stop("INT");
     }
+    if session.support.is_some() {
+        // Bench mode over the remote API: moving the clamped plate is refused by the core.
+        let mut teleop = Proc::spawn(
+            &format!("teleop-{controller}-plate"),
+            &[
+                "teleop",
+                "-e",
+                &ep,
+                "--operator",
+                "acceptance",
+                "velocity",
+                "--linear",
+                "0.05,0,0",
+                "--for",
+                "2",
+            ],
+            dir,
+        );
+        let start = Instant::now();
+        'refused: loop {
+            while let Some(e) = events.receive_event().unwrap() {
+                if e.kind() == Ok(EventKind::CommandRejected) && e.reason() == Ok(Reason::PlateOnSupport) {
+                    break 'refused;
+                }
+            }
+            assert!(
+                start.elapsed() < TIMEOUT,
+                "moving the plate on its support was not refused under {controller}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        teleop.stop("INT");
+    }
     assert!(up.stop("INT"), "{}", up.log());
     let s = load(&rec);
     // Hundreds of MB at 1 kHz: not left behind in the temp dir.
     let _ = std::fs::remove_file(&rec);
     assert_eq!(
         s.windows.len(),
-        TRAJECTORIES.len(),
+        session.trajectories.len(),
         "playback windows in the recording"
     );
     let robot = cdpr_model::Robot::load(Path::new(concat!(
@@ -227,7 +282,8 @@ fn run_controller(k: usize, controller: &str, dir: &Path) -> Vec<(String, Figure
         "/configs/creator.toml"
     )))
     .unwrap();
-    TRAJECTORIES
+    session
+        .trajectories
         .iter()
         .zip(&s.windows)
         .map(|((traj, _), w)| (traj.to_string(), live(&s, *w, robot.t_min, robot.t_max).0))
@@ -241,7 +297,8 @@ fn the_live_system_matches_the_offline_simulation_on_every_trajectory_and_contro
     println!("| trajectory | controller | θe max live / offline (deg) | tension margin min live / offline (N) | rate error RMS x,y,z live / offline (deg/s) | rate error max live / offline (deg/s) |");
     println!("|---|---|---|---|---|---|");
     for (k, controller) in CONTROLLERS.into_iter().enumerate() {
-        for (traj, l) in run_controller(k, controller, &dir) {
+        let runs = (0..SESSIONS.len()).flat_map(|j| run_session(k, j, controller, &dir));
+        for (traj, l) in runs {
             let o = offline(&traj, controller, &dir);
             let f3 = |v: [f64; 3]| format!("{:.2}, {:.2}, {:.2}", v[0], v[1], v[2]);
             println!(
@@ -263,7 +320,9 @@ fn the_live_system_matches_the_offline_simulation_on_every_trajectory_and_contro
                     l.theta_e_max_deg, o.theta_e_max_deg
                 ));
             }
-            if (l.tension_margin_min - o.tension_margin_min).abs() > 3.0 {
+            if l.tension_margin_min.is_nan() != o.tension_margin_min.is_nan()
+                || (l.tension_margin_min - o.tension_margin_min).abs() > 3.0
+            {
                 failures.push(format!(
                     "{name}: tension margin {:.1} vs {:.1}",
                     l.tension_margin_min, o.tension_margin_min

@@ -4,7 +4,8 @@
 mod support;
 
 use cdpr_rt::ipc::{node, ClientPorts};
-use cdpr_rt::msgs::{isolated_config, OperatorCommand, ServiceNames, Telemetry};
+use cdpr_rt::msgs::{OperatorCommand, ServiceNames, Telemetry};
+use cdpr_testing::isolated_config;
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
@@ -23,12 +24,7 @@ fn info_json(file: &Path) -> Value {
 
 /// Starts the recorder (and waits for its subscribers), then core and sim; drives the plate
 /// with velocity commands for `drive`; returns the processes (recorder first).
-fn session(
-    tag: &str,
-    file: &Path,
-    dir: &Path,
-    drive: Duration,
-) -> (Vec<Proc>, cdpr_rt::msgs::IsolatedConfig) {
+fn session(tag: &str, file: &Path, dir: &Path, drive: Duration) -> (Vec<Proc>, cdpr_testing::IsolatedConfig) {
     let ice = isolated_config(tag).unwrap();
     let prefix = ice.global.prefix.to_string();
     let cfg = lifting_loops();

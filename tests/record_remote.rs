@@ -35,7 +35,7 @@ fn a_remote_recording_has_what_the_bridge_publishes_without_sequence_drops() {
     let _router = zenoh::open(rc).wait().unwrap();
     let dir = temp_dir(tag);
     let file = dir.join("remote.mcap");
-    let ice = cdpr_rt::msgs::isolated_config(tag).unwrap();
+    let ice = cdpr_testing::isolated_config(tag).unwrap();
     let prefix = ice.global.prefix.to_string();
     let cfg = lifting_loops();
     let cfg = cfg.to_str().unwrap();

@@ -15,7 +15,7 @@ use support::{temp_dir, wait_for, Proc};
 fn up_headless_serves_remote_clients_and_stops_on_sigint() {
     let dir = temp_dir("up");
     let ep = "tcp/127.0.0.1:17631";
-    let ice = cdpr_rt::msgs::isolated_config("up-headless").unwrap();
+    let ice = cdpr_testing::isolated_config("up-headless").unwrap();
     let prefix = ice.global.prefix.to_string();
     let logs = dir.join("children");
     let mut up = Proc::spawn(
@@ -102,7 +102,7 @@ fn up_headless_serves_remote_clients_and_stops_on_sigint() {
 fn up_records_a_session_whose_replay_reproduces_every_setpoint() {
     let dir = temp_dir("up-record");
     let ep = "tcp/127.0.0.1:17632";
-    let ice = cdpr_rt::msgs::isolated_config("up-record").unwrap();
+    let ice = cdpr_testing::isolated_config("up-record").unwrap();
     let prefix = ice.global.prefix.to_string();
     let file = dir.join("session.mcap");
     let logs = dir.join("children");

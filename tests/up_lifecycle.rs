@@ -35,7 +35,7 @@ fn live(prefix: &str, role: &str) -> usize {
 #[test]
 fn a_killed_up_stops_its_children_and_a_second_up_beside_a_live_one_refuses() {
     let dir = temp_dir("up-lifecycle");
-    let ice = cdpr_rt::msgs::isolated_config("up-lifecycle").unwrap();
+    let ice = cdpr_testing::isolated_config("up-lifecycle").unwrap();
     let prefix = ice.global.prefix.to_string();
     let mut first = up(&dir, "up1", &prefix, "tcp/127.0.0.1:18302");
     wait_for("the first `cdpr up` to be ready", || {

@@ -35,6 +35,12 @@ pub struct ProcessArgs {
     /// Start (home) plate position x,y,z in metres. Default: the centre of the workspace box.
     #[arg(long, value_name = "X,Y,Z")]
     pub home: Option<String>,
+    /// Bench mode: the plate is clamped level on a support (a stand) at x,y,z in metres, as
+    /// for the paper's Trajectory 1, and this is home. `cdpr sim` holds its plate there;
+    /// `cdpr core` commands the support pose, turns only the sphere, and refuses commands
+    /// that would move the plate (`plate_on_support`). Give the same to both.
+    #[arg(long, value_name = "X,Y,Z", conflicts_with = "home")]
+    pub support: Option<String>,
     /// Control law: `kinetostatic` (least-tilt equilibrium, compensated wheels), `task` (the
     /// sphere is driven: commanded positions are the sphere centre's, the plate tilts under
     /// it, the sphere's absolute orientation follows the command) or `plain`.
@@ -52,6 +58,8 @@ pub struct Process {
     pub plant: SimParams,
     pub names: ServiceNames,
     pub home: Vector3,
+    /// Bench mode's support position (then also `home`).
+    pub support: Option<Vector3>,
     pub config: cdpr_rt::ipc::Config,
 }
 
@@ -64,9 +72,17 @@ impl ProcessArgs {
         let (robot, plant) = self.config.load_plant()?;
         let name = self.robot.clone().unwrap_or_else(|| robot.name.clone());
         let names = ServiceNames::new(&name).with_context(|| format!("robot name `{name}`"))?;
-        let home = match &self.home {
-            Some(s) => Vector3::from(parse_floats::<3>(s, "--home")?),
-            None => (robot.workspace_min + robot.workspace_max) * 0.5,
+        let support = match &self.support {
+            Some(s) => Some(check_support(
+                &robot,
+                Vector3::from(parse_floats::<3>(s, "--support")?),
+            )?),
+            None => None,
+        };
+        let home = match (&self.home, support) {
+            (Some(s), _) => Vector3::from(parse_floats::<3>(s, "--home")?),
+            (None, Some(p)) => p,
+            (None, None) => (robot.workspace_min + robot.workspace_max) * 0.5,
         };
         let prefix = self
             .iceoryx_prefix
@@ -78,9 +94,26 @@ impl ProcessArgs {
             plant,
             names,
             home,
+            support,
             config,
         })
     }
+}
+
+/// A support must hold the plate inside the workspace box, where the robot's cables reach.
+fn check_support(robot: &Robot, p: Vector3) -> Result<Vector3> {
+    let (lo, hi) = (robot.workspace_min, robot.workspace_max);
+    anyhow::ensure!(
+        (0..3).all(|i| lo[i] <= p[i] && p[i] <= hi[i]),
+        "--support {:?} is outside the workspace box {:?}..{:?}",
+        <[f64; 3]>::from(p),
+        <[f64; 3]>::from(lo),
+        <[f64; 3]>::from(hi)
+    );
+    robot
+        .cables(&cdpr_model::Pose::at(p))
+        .with_context(|| format!("--support {:?}", <[f64; 3]>::from(p)))?;
+    Ok(p)
 }
 
 /// Default trajectory directory (used when it exists).
@@ -153,6 +186,7 @@ pub fn run(a: CoreArgs) -> Result<()> {
     let p = a.process.resolve()?;
     let mut cfg = TickConfig::for_robot(&p.robot, a.process.rate);
     cfg.home = p.home;
+    cfg.support = p.support;
     cfg.controller = a.process.controller;
     let trajectories = trajectories_from(a.trajectories.as_deref())?;
     let tick = CoreTick::with_trajectories(&p.robot, cfg, trajectories);

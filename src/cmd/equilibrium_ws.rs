@@ -5,10 +5,9 @@ use crate::args::parse_counts;
 use crate::cmd::workspace::WorkspaceArgs;
 use anyhow::{bail, Context, Result};
 use cdpr_design::equilibrium::workspace::{evaluate, EquilibriumPoint};
-use cdpr_design::study::tilt_stats;
+use cdpr_design::report::EquilibriumWorkspaceReport;
 use cdpr_design::workspace::Grid;
 use cdpr_model::Robot;
-use serde_json::json;
 use std::io::Write;
 
 pub fn run(a: &WorkspaceArgs, robot: &Robot) -> Result<()> {
@@ -75,24 +74,7 @@ pub fn run(a: &WorkspaceArgs, robot: &Robot) -> Result<()> {
     }
     w.flush()?;
 
-    let stats = tilt_stats(&pts);
-    let balanced = pts.iter().filter(|p| p.balanced).count();
-    let stable = pts.iter().filter(|p| p.stable).count();
-    let doc = json!({
-        "robot": robot.name,
-        "mode": "equilibrium",
-        "grid": n,
-        "points": grid.len(),
-        "max_tilt_deg": a.max_tilt,
-        "n_s": n_s,
-        "r_s": n_s as f64 / grid.len() as f64,
-        "balanced": balanced,
-        "stable": stable,
-        "tilt_deg_min": stats.map(|s| s.min),
-        "tilt_deg_median": stats.map(|s| s.median),
-        "tilt_deg_max": stats.map(|s| s.max),
-        "seconds": secs,
-    });
+    let doc = EquilibriumWorkspaceReport::new(robot, &grid, a.max_tilt, &pts, n_s, secs);
     let js = a.out.join("summary.json");
     std::fs::write(&js, serde_json::to_string_pretty(&doc)?)
         .with_context(|| format!("writing {}", js.display()))?;
@@ -122,17 +104,17 @@ pub fn run(a: &WorkspaceArgs, robot: &Robot) -> Result<()> {
         n[2],
         grid.len()
     );
-    println!("balanced within bounds at {balanced} points, {stable} of them stable");
+    println!(
+        "balanced within bounds at {} points, {} of them stable",
+        doc.balanced, doc.stable
+    );
     println!(
         "N_S = {n_s} (stable, confirmed by forward kinetostatics, tilt <= {} deg)",
         a.max_tilt
     );
     println!("R_S = {:.2} %", 100.0 * n_s as f64 / grid.len() as f64);
-    if let Some(t) = stats {
-        println!(
-            "least tilt over the workspace: {:.2} .. {:.2} deg, median {:.2} deg",
-            t.min, t.max, t.median
-        );
+    if let (Some(min), Some(median), Some(max)) = (doc.tilt_deg_min, doc.tilt_deg_median, doc.tilt_deg_max) {
+        println!("least tilt over the workspace: {min:.2} .. {max:.2} deg, median {median:.2} deg");
     }
     println!(
         "took {secs:.2} s; wrote {}, {}, {}",

@@ -83,6 +83,10 @@ pub fn run(a: ReplayArgs) -> Result<()> {
             .map(|t| Vector3::from(t.commanded_position))
             .context("no telemetry to infer --home from")?,
     };
+    // A core in bench mode holds its first tick on the support (home).
+    if first.is_some_and(|t| t.has(Telemetry::ON_SUPPORT)) {
+        cfg.support = Some(cfg.home);
+    }
     cfg.controller = match a.controller {
         Some(c) => c,
         None if first.is_some_and(|t| t.has(Telemetry::TASK_CONTROL)) => ControllerKind::Task,

@@ -35,6 +35,11 @@ pub struct UpArgs {
     /// centre and the sphere's absolute orientation) or `plain`.
     #[arg(long, default_value = "kinetostatic")]
     pub controller: cdpr_model::control::ControllerKind,
+    /// Bench mode: the simulated plate is clamped level on a support at x,y,z (m), as for
+    /// the paper's Trajectory 1; only the sphere turns, plate motion is refused
+    /// (`plate_on_support`). Passed to the core and the simulated drive.
+    #[arg(long, value_name = "X,Y,Z")]
+    pub support: Option<String>,
     /// iceoryx2 prefix (isolates parallel systems on one machine).
     #[arg(long, value_name = "PREFIX")]
     pub iceoryx_prefix: Option<String>,
@@ -76,6 +81,10 @@ impl System {
             None => bridge.extend(["--listen".into(), a.listen.clone()]),
         }
         let controller = a.controller.as_str().to_string();
+        let support: Vec<String> = match &a.support {
+            Some(s) => vec!["--support".into(), s.clone()],
+            None => vec![],
+        };
         let mut plan: Vec<(&'static str, Vec<String>)> = Vec::new();
         // The recorder first, so that it sees the core's first tick (`cdpr replay` needs
         // the whole session to reproduce it bit for bit).
@@ -94,7 +103,10 @@ impl System {
                     rate.clone(),
                     "--controller".into(),
                     controller.clone(),
-                ],
+                ]
+                .into_iter()
+                .chain(support.iter().cloned())
+                .collect(),
             ),
             (
                 "sim",
@@ -104,7 +116,10 @@ impl System {
                     rate,
                     "--controller".into(),
                     controller,
-                ],
+                ]
+                .into_iter()
+                .chain(support)
+                .collect(),
             ),
             ("bridge", bridge),
         ]);

@@ -2,11 +2,11 @@
 
 use crate::args::{parse_counts, parse_floats, ConfigArg};
 use anyhow::{Context, Result};
-use cdpr_design::workspace::{evaluate, Grid, PointResult, Summary};
+use cdpr_design::report::WorkspaceReport;
+use cdpr_design::workspace::{evaluate, Grid, PointResult};
 use cdpr_model::geometry::rotation::rot_rpy;
 use cdpr_model::tension::{Method, Mode};
-use cdpr_model::{Matrix3, Robot, Vector3};
-use serde_json::json;
+use cdpr_model::{Robot, Vector3};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -99,7 +99,7 @@ pub fn run(a: WorkspaceArgs) -> Result<()> {
         robot.name, mode, rpy[0], rpy[1], rpy[2]
     );
     plot(&robot, &png, &title, &points)?;
-    let doc = summary_json(&robot, &a, mode, &grid, &summary, elapsed, &r);
+    let doc = WorkspaceReport::new(&robot, mode, a.method, &grid, &r, &summary, elapsed);
     let js = a.out.join("summary.json");
     std::fs::write(&js, serde_json::to_string_pretty(&doc)?)
         .with_context(|| format!("writing {}", js.display()))?;
@@ -138,32 +138,6 @@ pub fn run(a: WorkspaceArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-fn summary_json(
-    robot: &Robot,
-    a: &WorkspaceArgs,
-    mode: Mode,
-    grid: &Grid,
-    s: &Summary,
-    elapsed: f64,
-    r: &Matrix3,
-) -> serde_json::Value {
-    json!({
-        "robot": robot.name,
-        "mode": mode.as_str(),
-        "method": a.method.to_string(),
-        "grid": grid.n,
-        "bounds": [[grid.min.x, grid.min.y, grid.min.z], [grid.max.x, grid.max.y, grid.max.z]],
-        "rotation": crate::cmd::fmt::rows(r),
-        "points": s.points,
-        "n_s": s.feasible,
-        "r_s": s.ratio,
-        "capacity_margin_min": if s.feasible > 0 { json!(s.margin_min) } else { json!(null) },
-        "capacity_margin_max": if s.feasible > 0 { json!(s.margin_max) } else { json!(null) },
-        "tension_limits": [robot.t_min, robot.t_max],
-        "seconds": elapsed,
-    })
 }
 
 pub fn write_csv(path: &Path, points: &[PointResult]) -> Result<()> {

@@ -39,7 +39,7 @@ impl System {
     /// core + sim + bridge (listening on `ep`, with `bridge_args`) on prefix `tag`.
     pub fn start(tag: &str, ep: &str, bridge_args: &[&str]) -> Self {
         let dir = temp_dir(tag);
-        let ice = cdpr_rt::msgs::isolated_config(tag).unwrap();
+        let ice = cdpr_testing::isolated_config(tag).unwrap();
         let prefix = ice.global.prefix.to_string();
         let cfg = lifting_loops();
         let cfg = cfg.to_str().unwrap().to_string();

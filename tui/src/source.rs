@@ -93,7 +93,7 @@ impl IceoryxSource {
         Self::open_with_config(names, &config, prefix.unwrap_or("default"))
     }
 
-    /// Like [`Self::open`] with an explicit config (tests: `cdpr_msgs::isolated_config`);
+    /// Like [`Self::open`] with an explicit config (tests: `cdpr_testing::isolated_config`);
     /// `domain` names it in `describe`.
     pub fn open_with_config(
         names: &ServiceNames,

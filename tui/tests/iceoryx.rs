@@ -1,9 +1,10 @@
 //! `IceoryxSource` against a real (isolated) iceoryx2 domain: telemetry published by core
 //! ports arrives as `Update::Telemetry`, coalesced to the newest.
 
-use cdpr_msgs::{isolated_config, ServiceNames, Telemetry};
+use cdpr_msgs::{ServiceNames, Telemetry};
 use cdpr_rt::ipc::{node, CorePorts};
 use cdpr_rt::TickOutputs;
+use cdpr_testing::isolated_config;
 use cdpr_tui::{DataSource, IceoryxSource, Update};
 
 #[test]

@@ -12,8 +12,9 @@
 //!   A NaN or infinity would become `null`, which decoding refuses: JSON has neither.
 //! - **Requests and replies** ([`VelocityCommand`] ... [`ErrorReply`]): what remote
 //!   operators send and get, one type per key of `docs/remote-api.md`.
-//! - **Decoding** ([`decode`], [`OperatorRequest::decode`]) whose [`DecodeError`] names the
-//!   offending field, so a refusal can say exactly what was wrong.
+//! - **Decoding** ([`decode`]) whose [`DecodeError`] names the offending field, so a
+//!   refusal can say exactly what was wrong. The ids inside a command are checked where
+//!   the bridge turns it into its one command type (`cdpr_zenoh::frontend::json`), once.
 //! - **Schemas** ([`schemas`]), generated from the same types and committed under
 //!   `configs/schemas/`, so clients in any language can validate what they send.
 //!
@@ -39,8 +40,7 @@ pub use reply::{
     PoseCheckReply, PoseCheckRequest, StatusReply,
 };
 pub use request::{
-    CommandKind, EstopCommand, HoldCommand, OperatorRequest, PoseCommand, ResetCommand, TrajectoryCommand,
-    VelocityCommand,
+    CommandKind, EstopCommand, HoldCommand, PoseCommand, ResetCommand, TrajectoryCommand, VelocityCommand,
 };
 pub use schema::{schemas, SchemaFile};
 pub use wire::{

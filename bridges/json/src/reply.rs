@@ -4,10 +4,10 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use cdpr_msgs::{N_MOTORS, SOURCE_ID_LEN};
+use cdpr_msgs::N_MOTORS;
 
 use crate::codes;
-use crate::{decode, DecodeError};
+use crate::DecodeError;
 
 /// A query on `control`: take, keep or give up the right to command the robot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -24,17 +24,6 @@ pub struct ControlRequest {
     pub lease_s: Option<f64>,
 }
 
-impl ControlRequest {
-    /// Decodes a `control` query's payload and checks the operator id with the rule of
-    /// command sources (1–16 of `[A-Za-z0-9_-]`), so that no id that could never send a
-    /// valid command (`""`, `a/b`, `é`, 40 characters) can hold control and lock others out.
-    pub fn decode(bytes: &[u8]) -> Result<ControlRequest, DecodeError> {
-        let r: ControlRequest = decode(bytes)?;
-        codes::encode_id::<SOURCE_ID_LEN>("operator", &r.operator)?;
-        Ok(r)
-    }
-}
-
 /// What a `ControlRequest` asks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -45,6 +34,17 @@ pub enum ControlAction {
     Renew,
     /// Give control up; the robot holds its pose.
     Release,
+}
+
+impl ControlAction {
+    /// The snake_case name, as in JSON (and in the bridge's event sentences).
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Acquire => "acquire",
+            Self::Renew => "renew",
+            Self::Release => "release",
+        }
+    }
 }
 
 /// The reply to a `ControlRequest`.

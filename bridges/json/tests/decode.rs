@@ -1,8 +1,9 @@
-//! Decoding refuses every bad payload with the right kind and field, never panics, and a
-//! decoded request becomes the right iceoryx2 command.
+//! Decoding refuses every bad payload with the right kind and field and never panics. (What
+//! a decoded request becomes, ids checked, is tested with the bridge's JSON front-end,
+//! `cdpr_zenoh::frontend::json`.)
 
 use cdpr_json::*;
-use cdpr_msgs::{CommandMode, Reason};
+use cdpr_msgs::Reason;
 use proptest::prelude::*;
 use serde_json::{json, Value};
 use DecodeErrorKind as K;
@@ -161,123 +162,23 @@ fn non_finite_and_huge_numbers_are_refused() {
 }
 
 #[test]
-fn request_decode_checks_ids_and_picks_the_type_by_key() {
+fn each_key_suffix_names_one_kind() {
     for kind in CommandKind::ALL {
         assert_eq!(CommandKind::from_key_suffix(kind.key_suffix()), Some(kind));
     }
     assert_eq!(CommandKind::from_key_suffix("Velocity"), None);
-    let r = OperatorRequest::decode(CommandKind::Hold, br#"{"operator":"bob"}"#).unwrap();
-    assert_eq!(
-        (r.kind(), r.operator(), r.seq()),
-        (CommandKind::Hold, "bob", None)
-    );
-    // The same payload on another key is another type.
-    let e = OperatorRequest::decode(CommandKind::Trajectory, br#"{"operator":"bob"}"#).unwrap_err();
-    assert_eq!((e.field.as_str(), e.kind), ("name", K::MissingField));
-    let e = OperatorRequest::decode(CommandKind::Estop, br#"{"operator":"bob smith"}"#).unwrap_err();
-    assert_eq!(
-        (e.field.as_str(), e.kind, e.reason()),
-        ("operator", K::InvalidValue, Reason::InvalidId)
-    );
-    let e = OperatorRequest::decode(CommandKind::Reset, br#"{"operator":"abcdefghijklmnopq"}"#).unwrap_err();
-    assert_eq!(e.field, "operator");
-    let e =
-        OperatorRequest::decode(CommandKind::Trajectory, br#"{"operator":"a","name":"../x"}"#).unwrap_err();
-    assert_eq!((e.field.as_str(), e.reason()), ("name", Reason::InvalidId));
 }
 
-#[test]
-fn requests_become_commands() {
-    let cmd = |kind, p: &str| {
-        OperatorRequest::decode(kind, p.as_bytes())
-            .unwrap()
-            .to_command(7, 99)
-            .unwrap()
-    };
-    let c = cmd(
-        CommandKind::Velocity,
-        r#"{"operator":"al","plate_linear_velocity":[1,2,3],"sphere_angular_velocity":[0,0,4]}"#,
-    );
-    assert_eq!(
-        (c.mode(), c.source(), c.sequence, c.timestamp_ns),
-        (Ok(CommandMode::Velocity), Some("al"), 7, 99)
-    );
-    assert_eq!(
-        (c.plate_linear_velocity, c.sphere_angular_velocity),
-        ([1.0, 2.0, 3.0], [0.0, 0.0, 4.0])
-    );
-    let c = cmd(
-        CommandKind::Pose,
-        r#"{"operator":"al","position":[1,2,3],"sphere_orientation":[0,1,0,0],"duration_s":2}"#,
-    );
-    assert_eq!(
-        (c.mode(), c.plate_position, c.duration_s),
-        (Ok(CommandMode::PoseTarget), [1.0, 2.0, 3.0], 2.0)
-    );
-    assert_eq!(
-        (c.plate_orientation_target(), c.sphere_orientation_target()),
-        (None, Some([0.0, 1.0, 0.0, 0.0]))
-    );
-    let c = cmd(CommandKind::Trajectory, r#"{"operator":"al","name":"helix"}"#);
-    assert_eq!(
-        (c.mode(), c.trajectory_name()),
-        (Ok(CommandMode::Trajectory), Some("helix"))
-    );
-    assert_eq!(
-        cmd(CommandKind::Hold, r#"{"operator":"al"}"#).mode(),
-        Ok(CommandMode::Hold)
-    );
-    assert_eq!(
-        cmd(CommandKind::Estop, r#"{"operator":"al"}"#).mode(),
-        Ok(CommandMode::Estop)
-    );
-    assert_eq!(
-        cmd(CommandKind::Reset, r#"{"operator":"al","seq":1}"#).mode(),
-        Ok(CommandMode::Reset)
-    );
-}
-
-#[test]
-fn to_command_refuses_what_rust_code_can_build() {
-    let mut v = VelocityCommand {
-        operator: "al".into(),
-        seq: None,
-        plate_linear_velocity: [0.0, f64::NAN, 0.0],
-        plate_angular_velocity: [0.0; 3],
-        sphere_angular_velocity: [0.0; 3],
-    };
-    let e = OperatorRequest::Velocity(v.clone()).to_command(1, 1).unwrap_err();
-    assert_eq!(
-        (e.field.as_str(), e.kind, e.reason()),
-        ("plate_linear_velocity[1]", K::NonFinite, Reason::NonFiniteCommand)
-    );
-    v.plate_linear_velocity = [0.0; 3];
-    v.operator = String::new();
-    assert_eq!(
-        OperatorRequest::Velocity(v).to_command(1, 1).unwrap_err().field,
-        "operator"
-    );
-    let p = PoseCommand {
-        operator: "al".into(),
-        seq: None,
-        position: [0.0; 3],
-        plate_orientation: None,
-        sphere_orientation: None,
-        duration_s: f64::INFINITY,
-    };
-    assert_eq!(
-        OperatorRequest::Pose(p).to_command(1, 1).unwrap_err().field,
-        "duration_s"
-    );
-    let t = TrajectoryCommand {
-        operator: "al".into(),
-        seq: None,
-        name: "a/b".into(),
-    };
-    assert_eq!(
-        OperatorRequest::Trajectory(t).to_command(1, 1).unwrap_err().field,
-        "name"
-    );
+/// Decodes `bytes` as the request type of `kind` (the bridge's front-end picks it by key).
+fn decode_kind(kind: CommandKind, bytes: &[u8]) -> Result<(), DecodeError> {
+    match kind {
+        CommandKind::Velocity => decode::<VelocityCommand>(bytes).map(drop),
+        CommandKind::Pose => decode::<PoseCommand>(bytes).map(drop),
+        CommandKind::Trajectory => decode::<TrajectoryCommand>(bytes).map(drop),
+        CommandKind::Hold => decode::<HoldCommand>(bytes).map(drop),
+        CommandKind::Estop => decode::<EstopCommand>(bytes).map(drop),
+        CommandKind::Reset => decode::<ResetCommand>(bytes).map(drop),
+    }
 }
 
 #[test]
@@ -318,7 +219,7 @@ proptest! {
     #[test]
     fn decode_never_panics_on_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..256)) {
         for kind in CommandKind::ALL {
-            let _ = OperatorRequest::decode(kind, &bytes);
+            let _ = decode_kind(kind, &bytes);
         }
         let _ = decode::<ControlRequest>(&bytes);
         let _ = decode::<PoseCheckRequest>(&bytes);
@@ -327,7 +228,7 @@ proptest! {
     #[test]
     fn decode_never_panics_on_json_like_text(text in r#"[\[\]{}",:0-9a-zA-Z_ .eE+\-\\\n]{0,120}"#) {
         for kind in CommandKind::ALL {
-            let _ = OperatorRequest::decode(kind, text.as_bytes());
+            let _ = decode_kind(kind, text.as_bytes());
         }
         let _ = decode::<ControlRequest>(text.as_bytes());
         let _ = decode::<PoseCheckRequest>(text.as_bytes());
@@ -337,7 +238,7 @@ proptest! {
     fn decode_never_panics_on_near_valid_text(cut in 0..VALID.len(), insert in r#"[\[\]{}",:0-9a-z\-]{0,6}"#) {
         let text = format!("{}{insert}{}", &VALID[..cut], &VALID[cut..]);
         for kind in CommandKind::ALL {
-            let _ = OperatorRequest::decode(kind, text.as_bytes());
+            let _ = decode_kind(kind, text.as_bytes());
         }
     }
 
@@ -394,8 +295,5 @@ proptest! {
         v["plate_linear_velocity"][1] = json!(x);
         let c: VelocityCommand = decode(v.to_string().as_bytes()).unwrap();
         prop_assert_eq!(c.plate_linear_velocity[1].to_bits(), x.to_bits());
-        let cmd = OperatorRequest::Velocity(c).to_command(1, 2).unwrap();
-        prop_assert_eq!(cmd.plate_linear_velocity[1].to_bits(), x.to_bits());
-        prop_assert_eq!(cmd.source(), Some("alice"));
     }
 }

@@ -36,9 +36,10 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
-use cdpr_json::{CommandKind, EventJson, OperatorRequest, TelemetryJson};
+use cdpr_json::{CommandKind, EventJson, TelemetryJson};
 use cdpr_model::Robot;
 use cdpr_msgs::{Event, Stream, Telemetry};
+use cdpr_zenoh::frontend::json::decode_command;
 use cdpr_zenoh::Keys;
 use zenoh::Wait;
 
@@ -122,9 +123,10 @@ impl CommandSequences {
 /// A command put on `cmd/<kind>` as the message the bridge would make of it (not
 /// validated against limits or arbitration: it is a record of what was sent).
 fn command_sample(kind: CommandKind, bytes: &[u8], seqs: &mut CommandSequences, now: u64) -> Option<Sample> {
-    let req = OperatorRequest::decode(kind, bytes).ok()?;
-    let seq = seqs.next(req.operator(), req.seq());
-    req.to_command(seq, now).ok().map(Sample::Command)
+    // The bridge's own decoder: the recorded command is the one the bridge would forward.
+    let cmd = decode_command(kind, bytes).ok()?;
+    let seq = seqs.next(cmd.source.as_str(), cmd.seq);
+    Some(Sample::Command(cmd.to_operator_command(seq, now)))
 }
 
 fn telemetry_sample(bytes: &[u8]) -> Option<Sample> {

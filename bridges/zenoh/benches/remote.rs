@@ -23,8 +23,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use cdpr_rt::ipc::{node, ClientPorts};
-use cdpr_rt::msgs::{isolated_config, CommandMode, SafetyState, ServiceNames, Telemetry};
+use cdpr_rt::msgs::{CommandMode, SafetyState, ServiceNames, Telemetry};
 use cdpr_rt::{SimDrive, TickConfig};
+use cdpr_testing::isolated_config;
 use cdpr_zenoh::{BridgeOptions, Client, Role, ZenohOptions};
 use zenoh::Wait;
 

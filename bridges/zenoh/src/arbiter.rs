@@ -152,7 +152,8 @@ impl Arbiter {
 
     /// Handles an acquire / renew / release request from `operator`, which presented
     /// `presented` (the attachment of its query, if it was a token). `fresh` is the token
-    /// a granted acquire hands out (the caller draws it, so this stays pure).
+    /// a granted acquire hands out (the caller draws it, so this stays pure; only an
+    /// acquire needs one, and an acquire without one is refused).
     ///
     /// Acquire needs the operator's liveliness token to be present, and nobody else in
     /// control; acquire while holding (with the token) renews and hands the same token
@@ -166,7 +167,7 @@ impl Arbiter {
         action: ControlAction,
         lease_s: Option<f64>,
         presented: Option<&ControlToken>,
-        fresh: ControlToken,
+        fresh: Option<ControlToken>,
     ) -> Decision {
         let lost = self.expire(now_ns);
         let lease = self.lease_s(lease_s);
@@ -202,9 +203,15 @@ impl Arbiter {
             ),
             (ControlAction::Acquire, _) if !self.present.contains(&operator) => refuse(
                 Reason::NotTheHolderSession,
-                "no liveliness token for this operator: declare cdpr/<robot>/operators/<id> first",
+                "refused: this operator has not declared its presence (its front-end's presence token)",
             ),
             (ControlAction::Acquire, _) => {
+                let Some(fresh) = fresh else {
+                    return refuse(
+                        Reason::RejectedNotInControl,
+                        "refused: the bridge has no control token to hand out",
+                    );
+                };
                 let token = fresh.to_hex();
                 self.holder = Some(Holder {
                     operator,
@@ -381,7 +388,7 @@ mod tests {
 
     /// Acquires for `who` with token `n`; returns the token handed out.
     fn acquire(a: &mut Arbiter, now: u64, who: &str, lease: Option<f64>, n: u8) -> Option<ControlToken> {
-        let d = a.request(now, id(who), ControlAction::Acquire, lease, None, tok(n));
+        let d = a.request(now, id(who), ControlAction::Acquire, lease, None, Some(tok(n)));
         d.reply
             .granted
             .then(|| ControlToken::parse(d.reply.token.unwrap().as_bytes()).unwrap())
@@ -394,7 +401,7 @@ mod tests {
         action: ControlAction,
         t: Option<&ControlToken>,
     ) -> Decision {
-        a.request(now, id(who), action, Some(1.0), t, tok(99))
+        a.request(now, id(who), action, Some(1.0), t, None)
     }
 
     #[test]
@@ -402,7 +409,7 @@ mod tests {
         let mut a = arb();
         let t = acquire(&mut a, 0, "alice", Some(1.0), 1).expect("granted");
         assert_eq!(t, tok(1));
-        let d = a.request(S / 2, id("bob"), ControlAction::Acquire, None, None, tok(2));
+        let d = a.request(S / 2, id("bob"), ControlAction::Acquire, None, None, Some(tok(2)));
         assert!(!d.reply.granted);
         assert_eq!(d.reply.holder.as_deref(), Some("alice"));
         assert_eq!(d.reply.token, None);
@@ -459,10 +466,32 @@ mod tests {
         );
     }
 
+    /// Only a new grant needs a fresh token: renew and release go without one (the bridge
+    /// draws none for them), an acquire without one is refused, not granted tokenless.
+    #[test]
+    fn only_a_new_grant_uses_the_fresh_token() {
+        let mut a = arb();
+        let d = a.request(0, id("alice"), ControlAction::Acquire, None, None, None);
+        assert!(!d.reply.granted && d.reply.token.is_none());
+        assert_eq!(a.holder(), None);
+        let t = acquire(&mut a, 0, "alice", None, 1).unwrap();
+        let d = a.request(1, id("alice"), ControlAction::Renew, None, Some(&t), None);
+        assert!(d.reply.granted && d.reply.token.is_none());
+        let d = a.request(2, id("alice"), ControlAction::Acquire, None, Some(&t), None);
+        assert_eq!(
+            d.reply.token,
+            Some(t.to_hex()),
+            "re-acquire hands the same token back"
+        );
+        let d = a.request(3, id("alice"), ControlAction::Release, None, Some(&t), None);
+        assert!(d.reply.granted);
+        assert_eq!(a.holder(), None);
+    }
+
     #[test]
     fn acquire_needs_the_liveliness_token() {
         let mut a = arb();
-        let d = a.request(0, id("ghost"), ControlAction::Acquire, None, None, tok(1));
+        let d = a.request(0, id("ghost"), ControlAction::Acquire, None, None, Some(tok(1)));
         assert!(!d.reply.granted);
         assert_eq!(d.refused, Some(Reason::NotTheHolderSession));
         a.operator_present(id("ghost"));
@@ -497,7 +526,7 @@ mod tests {
     fn a_lapsed_holder_does_not_block_others() {
         let mut a = arb();
         acquire(&mut a, 0, "alice", Some(0.5), 1).unwrap();
-        let d = a.request(S, id("bob"), ControlAction::Acquire, None, None, tok(2));
+        let d = a.request(S, id("bob"), ControlAction::Acquire, None, None, Some(tok(2)));
         assert!(d.reply.granted);
         assert_eq!(d.lost.map(|l| l.operator), Some(id("alice")));
         assert_eq!(a.holder(), Some(id("bob")));
@@ -555,9 +584,23 @@ mod tests {
     fn lease_is_clamped() {
         let mut a = arb();
         let t = acquire(&mut a, 0, "alice", Some(1e6), 1).unwrap();
-        let d = a.request(0, id("alice"), ControlAction::Renew, Some(1e6), Some(&t), tok(9));
+        let d = a.request(
+            0,
+            id("alice"),
+            ControlAction::Renew,
+            Some(1e6),
+            Some(&t),
+            Some(tok(9)),
+        );
         assert_eq!(d.reply.lease_s, Some(LeaseLimits::MAX_S));
-        let d = a.request(0, id("alice"), ControlAction::Renew, Some(0.0), Some(&t), tok(9));
+        let d = a.request(
+            0,
+            id("alice"),
+            ControlAction::Renew,
+            Some(0.0),
+            Some(&t),
+            Some(tok(9)),
+        );
         assert_eq!(d.reply.lease_s, Some(0.2));
         let d = a.request(
             0,
@@ -565,7 +608,7 @@ mod tests {
             ControlAction::Renew,
             Some(f64::NAN),
             Some(&t),
-            tok(9),
+            Some(tok(9)),
         );
         assert_eq!(d.reply.lease_s, Some(2.0));
     }

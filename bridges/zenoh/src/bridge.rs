@@ -22,7 +22,7 @@ use zenoh::Wait;
 
 use crate::arbiter::LeaseLimits;
 use crate::egress::{Egress, Sink};
-use crate::frontend::zenoh_json::{self, ZenohJson};
+use crate::frontend::zenoh_json::{self, DeclareError, ZenohJson};
 use crate::hub::{Hub, RobotInfo};
 use crate::ingress::Ingress;
 use crate::keys::Keys;
@@ -87,8 +87,8 @@ pub enum BridgeError {
     Options(String),
     #[error("cannot open the Zenoh session: {0}")]
     Open(String),
-    #[error("cannot declare `{key}` on Zenoh: {message}")]
-    Declare { key: String, message: String },
+    #[error(transparent)]
+    Declare(#[from] DeclareError),
     #[error(transparent)]
     Ipc(#[from] IpcError),
 }
@@ -103,7 +103,6 @@ fn first_sequence() -> u32 {
 }
 
 /// Runs the bridge until `stop` is set or the process is asked to terminate.
-#[allow(clippy::too_many_arguments)]
 pub fn run_bridge(
     robot: &Robot,
     robot_toml: &str,

@@ -64,9 +64,9 @@ impl Command {
         Self { source, seq, body }
     }
 
-    /// The core's message for this command, numbered and stamped by the bridge. Builds the
-    /// same message as `OperatorRequest::to_command` (a test checks it) without checking
-    /// the ids again: their types say they are valid.
+    /// The core's message for this command, numbered and stamped by the bridge, without
+    /// checking the ids again: their types say they are valid (`frontend::json` tests
+    /// the messages it makes).
     pub fn to_operator_command(&self, sequence: u32, timestamp_ns: u64) -> OperatorCommand {
         let base = OperatorCommand {
             timestamp_ns,

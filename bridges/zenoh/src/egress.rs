@@ -11,10 +11,10 @@
 //! not block: a sink that cannot keep up drops, like Zenoh's `CongestionControl::Drop`, so a
 //! slow remote subscriber can only lose telemetry, never delay a command.
 
-use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
-use cdpr_json::{BridgeCounters, EventJson};
+use cdpr_json::BridgeCounters;
 use cdpr_msgs::{Event, Telemetry, Truth};
 
 /// One event as the front-ends receive it: the core's message, plus the bridge's field and
@@ -25,20 +25,6 @@ pub struct Announcement {
     /// Overrides the event's own `field` when set.
     pub field: Option<String>,
     pub message: Option<String>,
-}
-
-impl Announcement {
-    /// The JSON form on `cdpr/<robot>/events`.
-    pub fn to_json(&self) -> EventJson {
-        let mut json = EventJson::from(&self.event);
-        if self.field.is_some() {
-            json.field.clone_from(&self.field);
-        }
-        if self.message.is_some() {
-            json.message.clone_from(&self.message);
-        }
-        json
-    }
 }
 
 /// A front-end's outbound half. Both calls must return quickly and never block (see the
@@ -86,7 +72,10 @@ pub struct Egress {
     sinks: Vec<Arc<dyn Sink>>,
     /// Only the bridge loop offers telemetry: never contended.
     decimator: Mutex<Decimator>,
-    event_sequence: AtomicU32,
+    /// The last number given to a bridge event. Held while the event is fanned out, so
+    /// that events announced from two threads reach every sink in the order of their
+    /// numbers (announcements are rare: rejections and control changes).
+    event_sequence: Mutex<u32>,
     state_published: AtomicU64,
     events_published: AtomicU64,
 }
@@ -106,7 +95,7 @@ impl Egress {
         Self {
             sinks,
             decimator: Mutex::new(Decimator::new(state_rate_hz)),
-            event_sequence: AtomicU32::new(0),
+            event_sequence: Mutex::new(0),
             state_published: AtomicU64::new(0),
             events_published: AtomicU64::new(0),
         }
@@ -134,16 +123,16 @@ impl Egress {
     /// One of the bridge's own events: numbered (per bridge, from 1) and stamped with
     /// `now_ns`, then fanned out.
     pub fn announce(&self, mut event: Event, field: Option<String>, message: Option<String>, now_ns: u64) {
-        event.sequence = self
-            .event_sequence
-            .fetch_add(1, Ordering::Relaxed)
-            .wrapping_add(1);
+        let mut last = self.event_sequence.lock().unwrap_or_else(|p| p.into_inner());
+        *last = last.wrapping_add(1);
+        event.sequence = *last;
         event.timestamp_ns = now_ns;
         self.fan_out(&Announcement {
             event,
             field,
             message,
         });
+        drop(last);
     }
 
     /// A core event, as the core stamped it.
@@ -251,25 +240,33 @@ mod tests {
         assert_eq!((c.state_published, c.events_published), (3, 3));
     }
 
+    /// Front-end callbacks announce from their own threads: every sink still receives the
+    /// bridge's events in the order of their numbers (numbering and fan-out used to be two
+    /// steps, so a later number could overtake an earlier one).
     #[test]
-    fn the_json_form_keeps_the_core_field_unless_the_bridge_names_one() {
-        let mut ev = Event::new(EventKind::CommandRejected, Reason::InvalidPayload, 1, 2);
-        ev.field[..4].copy_from_slice(b"mode");
-        let core = Announcement {
-            event: ev,
-            field: None,
-            message: None,
-        };
-        assert_eq!(core.to_json(), EventJson::from(&ev));
-        let ours = Announcement {
-            field: Some("operator".into()),
-            message: Some("why".into()),
-            ..core
-        };
-        let j = ours.to_json();
-        assert_eq!(
-            (j.field.as_deref(), j.message.as_deref()),
-            (Some("operator"), Some("why"))
-        );
+    fn events_announced_from_many_threads_arrive_in_number_order() {
+        let rec = Arc::new(Recorder::default());
+        let e = Arc::new(Egress::new(vec![rec.clone()], 100.0));
+        let threads: Vec<_> = (0..4)
+            .map(|_| {
+                let e = e.clone();
+                std::thread::spawn(move || {
+                    for _ in 0..2000 {
+                        e.announce(Event::new(EventKind::CoreBack, Reason::None, 0, 0), None, None, 1);
+                    }
+                })
+            })
+            .collect();
+        for t in threads {
+            t.join().unwrap();
+        }
+        let seqs: Vec<u32> = rec
+            .events
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|a| a.event.sequence)
+            .collect();
+        assert_eq!(seqs, (1..=8000).collect::<Vec<u32>>());
     }
 }

@@ -156,9 +156,12 @@ impl Hub {
         token: Option<&ControlToken>,
         reply: impl FnOnce(&ControlReply),
     ) -> ControlReply {
-        let fresh = match ControlToken::random() {
-            Ok(t) => t,
-            Err(e) => {
+        // Only an acquire hands out a token: renew and release must not cost a read of
+        // the kernel's randomness (nor fail for want of it).
+        let fresh = match (call.action == ControlAction::Acquire).then(ControlToken::random) {
+            None => None,
+            Some(Ok(t)) => Some(t),
+            Some(Err(e)) => {
                 tracing::error!(error = %e, "no control token can be drawn: control refused");
                 let refused = ControlReply {
                     granted: false,
@@ -221,8 +224,8 @@ impl Hub {
                 .and_then(|t| t.safety_state().ok())
                 .map(|x| x.as_str().to_string()),
             reason,
-            holder: s.ingress.arbiter.holder().map(|h| h.to_string()),
-            lease_remaining_s: s.ingress.arbiter.remaining_s(now),
+            holder: s.ingress.arbiter().holder().map(|h| h.to_string()),
+            lease_remaining_s: s.ingress.arbiter().remaining_s(now),
             telemetry_age_s: s.latest_at.map(|at| at.elapsed().as_secs_f64()),
             playback: s.latest.as_ref().is_some_and(|t| t.has(Telemetry::PLAYBACK)),
             counters: self.counters_of(&s),
@@ -257,7 +260,7 @@ impl Hub {
     }
 
     fn counters_of(&self, s: &Shared) -> BridgeCounters {
-        let mut c = s.ingress.counters.clone();
+        let mut c = s.ingress.counters().clone();
         self.egress.count_into(&mut c);
         c
     }
@@ -275,9 +278,8 @@ impl Hub {
         if let Some(t) = fresh {
             s.latest = Some(*t);
             s.latest_at = Some(Instant::now());
-            s.ingress.counters.telemetry_received += 1;
             if s.ingress.on_telemetry(t.reason().ok(), t.mode().ok()) {
-                must_renew = s.ingress.arbiter.holder();
+                must_renew = s.ingress.arbiter().holder();
             }
         }
         let timeout = core_timeout(self.core_timeout, s.latest.as_ref());

@@ -27,9 +27,6 @@ use crate::token::ControlToken;
 /// Most commands queued between two bridge cycles (the core's command buffer holds 32).
 pub const QUEUE_CAPACITY: usize = 16;
 
-/// The source id of commands the bridge itself issues, as text ([`SourceId::BRIDGE`]).
-pub const BRIDGE_SOURCE: &str = "bridge";
-
 /// Why a command was not forwarded. Each maps to the reason code, field and sentence of
 /// the `command_rejected` event that announces it (and that any front-end may reply with).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -118,8 +115,8 @@ pub fn estop_despite_message(e: &DecodeError) -> String {
 #[derive(Debug)]
 pub struct Ingress {
     limits: CommandLimits,
-    pub arbiter: Arbiter,
-    pub counters: BridgeCounters,
+    arbiter: Arbiter,
+    counters: BridgeCounters,
     queue: VecDeque<(CommandKind, OperatorCommand)>,
     sequence: u32,
     core: CoreLink,
@@ -144,6 +141,17 @@ impl Ingress {
         }
     }
 
+    /// Who holds control, for how long (read-only: every change goes through the ingress,
+    /// which also keeps the queue and the counters in step).
+    pub fn arbiter(&self) -> &Arbiter {
+        &self.arbiter
+    }
+
+    /// The ingress's counters (the egress adds its own in `Hub::counters`).
+    pub fn counters(&self) -> &BridgeCounters {
+        &self.counters
+    }
+
     fn next_sequence(&mut self) -> u32 {
         self.sequence = self.sequence.wrapping_add(1);
         self.sequence
@@ -165,6 +173,7 @@ impl Ingress {
     /// frozen one), the holder must renew before its next motion command is forwarded.
     /// Returns whether a holder was flagged.
     pub fn on_telemetry(&mut self, reason: Option<Reason>, mode: Option<CommandMode>) -> bool {
+        self.counters.telemetry_received += 1;
         let watchdog = reason == Some(Reason::CommandTimeout);
         let edge = watchdog && !self.watchdog_seen;
         self.watchdog_seen = watchdog;
@@ -287,7 +296,7 @@ impl Ingress {
         &mut self,
         req: &ControlCall,
         token: Option<&ControlToken>,
-        fresh: ControlToken,
+        fresh: Option<ControlToken>,
         now_ns: u64,
     ) -> Decision {
         if self.core != CoreLink::Live && req.action != ControlAction::Release {

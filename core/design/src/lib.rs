@@ -17,8 +17,10 @@
 //!   ([`arrange::rewrite`]).
 //! - [`study`]: one whole study as `cdpr arrange` runs it (search, climbs, the winner and the
 //!   config's own arrangement evaluated in full), with typed, schema-described reports.
+//! - [`report`]: the typed `summary.json` of `cdpr workspace` (both workspaces).
 
 pub mod arrange;
 pub mod equilibrium;
+pub mod report;
 pub mod study;
 pub mod workspace;

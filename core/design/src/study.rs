@@ -562,5 +562,13 @@ pub fn schemas() -> Vec<(&'static str, serde_json::Value)> {
     vec![
         file("ArrangeReport", schemars::schema_for!(ArrangeReport)),
         file("ScalesReport", schemars::schema_for!(ScalesReport)),
+        file(
+            "WorkspaceReport",
+            schemars::schema_for!(crate::report::WorkspaceReport),
+        ),
+        file(
+            "EquilibriumWorkspaceReport",
+            schemars::schema_for!(crate::report::EquilibriumWorkspaceReport),
+        ),
     ]
 }

@@ -79,9 +79,19 @@ fn a_report_has_exactly_the_schema_properties() {
         180.0,
     );
     let report = serde_json::to_value(ArrangeReport::new(header, &robot, &e, &st)).unwrap();
+    has_exactly_the_schema_properties("ArrangeReport", &report);
+    assert_eq!(report["searched"], ids.len());
+    // One climb from the search's best, and one from the config's own if it is another.
+    let climbs = report["refine"].as_array().unwrap().len();
+    assert!((1..=2).contains(&climbs), "{climbs} climbs");
+}
+
+/// `report` (an object) has exactly the properties of the schema called `name`, every
+/// required one among them.
+fn has_exactly_the_schema_properties(name: &str, report: &serde_json::Value) {
     let schema = cdpr_design::study::schemas()
         .into_iter()
-        .find(|(n, _)| *n == "ArrangeReport")
+        .find(|(n, _)| *n == name)
         .unwrap()
         .1;
     let mut properties: Vec<&str> = schema["properties"]
@@ -93,12 +103,47 @@ fn a_report_has_exactly_the_schema_properties() {
     let mut present: Vec<&str> = report.as_object().unwrap().keys().map(String::as_str).collect();
     properties.sort();
     present.sort();
-    assert_eq!(present, properties);
+    assert_eq!(present, properties, "{name}");
     for r in schema["required"].as_array().unwrap() {
-        assert!(present.contains(&r.as_str().unwrap()), "{r} missing");
+        assert!(present.contains(&r.as_str().unwrap()), "{name}: {r} missing");
     }
-    assert_eq!(report["searched"], ids.len());
-    // One climb from the search's best, and one from the config's own if it is another.
-    let climbs = report["refine"].as_array().unwrap().len();
-    assert!((1..=2).contains(&climbs), "{climbs} climbs");
+}
+
+/// The workspace summaries (`cdpr workspace`, both modes) against their schemas, on a
+/// small grid of the default robot.
+#[test]
+fn workspace_reports_have_exactly_the_schema_properties() {
+    use cdpr_design::report::{EquilibriumWorkspaceReport, WorkspaceReport};
+    use cdpr_design::workspace::{evaluate, Grid};
+    use cdpr_model::tension::{Method, Mode};
+    use cdpr_model::{Matrix3, Robot, Vector3};
+
+    let robot = Robot::default_robot();
+    let grid = Grid::of(&robot, [2, 2, 2]);
+    let r = Matrix3::identity();
+    let s = evaluate(
+        &robot,
+        &grid,
+        &r,
+        Mode::Plate,
+        Method::MinNorm,
+        &Vector3::zeros(),
+        |_| {},
+    );
+    let report = WorkspaceReport::new(&robot, Mode::Plate, Method::MinNorm, &grid, &r, &s, 0.1);
+    let v = serde_json::to_value(&report).unwrap();
+    has_exactly_the_schema_properties("WorkspaceReport", &v);
+    assert_eq!(v["points"], 27);
+    assert_eq!(v["n_s"], s.feasible);
+    assert_eq!(v["mode"], "plate");
+
+    let mut pts = Vec::new();
+    let n_s =
+        cdpr_design::equilibrium::workspace::evaluate(&robot, &grid, 20f64.to_radians(), |p| pts.push(*p));
+    let report = EquilibriumWorkspaceReport::new(&robot, &grid, 20.0, &pts, n_s, 0.1);
+    let v = serde_json::to_value(&report).unwrap();
+    has_exactly_the_schema_properties("EquilibriumWorkspaceReport", &v);
+    assert_eq!(v["n_s"], n_s);
+    assert_eq!(report.points, pts.len());
+    assert!(report.stable <= report.balanced && n_s <= report.stable);
 }

@@ -194,6 +194,9 @@ code_enum! {
         /// A control request or command did not come from the session that holds control
         /// (missing or wrong control token, no liveliness token).
         NotTheHolderSession = 27, "not_the_holder_session";
+        /// The command would move the plate, which is clamped on its support (bench mode,
+        /// `cdpr core --support`): only the sphere can be turned.
+        PlateOnSupport = 28, "plate_on_support";
     }
 }
 

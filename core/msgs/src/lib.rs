@@ -44,9 +44,9 @@ pub use codes::{CommandMode, EventKind, Reason, SafetyState, UnknownCode};
 pub use command::{CommandLimits, OperatorCommand};
 pub use drive::{DriveFeedback, DriveLimits, DriveSetpoint};
 pub use event::Event;
-pub use names::{isolated_config, IsolatedConfig, NameError, ServiceNames, Stream, MAX_ROBOT_NAME_LEN};
+pub use names::{NameError, ServiceNames, Stream, MAX_ROBOT_NAME_LEN};
 pub use telemetry::Telemetry;
-pub use text::{FIELD_NAME_LEN, SOURCE_ID_LEN, TRAJECTORY_NAME_LEN};
+pub use text::{check_id, FIELD_NAME_LEN, SOURCE_ID_LEN, TRAJECTORY_NAME_LEN};
 pub use truth::Truth;
 pub use validate::Rejection;
 

@@ -142,6 +142,10 @@ impl Telemetry {
     /// (`[tension] margin`), so the command's tensions may sit anywhere in the bounds.
     /// Added within v1, like `TASK_CONTROL`.
     pub const MARGIN_RELAXED: u32 = 1 << 8;
+    /// Flag: the plate rests on its support (bench mode, `cdpr core --support`, or an
+    /// on-support trajectory segment): the command is the support pose and only the wheels
+    /// move. Added within v1, like `TASK_CONTROL`.
+    pub const ON_SUPPORT: u32 = 1 << 9;
     /// Every flag v1 defines.
     pub const KNOWN_FLAGS: u32 = Self::FEASIBLE
         | Self::COMPENSATION_ACTIVE
@@ -151,7 +155,8 @@ impl Telemetry {
         | Self::SPHERE_RATE_MEASURED_VALID
         | Self::TILT_MEASURED_VALID
         | Self::TASK_CONTROL
-        | Self::MARGIN_RELAXED;
+        | Self::MARGIN_RELAXED
+        | Self::ON_SUPPORT;
 
     /// Whether every bit of `flag` is set.
     pub fn has(&self, flag: u32) -> bool {

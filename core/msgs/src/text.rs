@@ -19,7 +19,7 @@ pub(crate) const fn is_id_byte(b: u8) -> bool {
 }
 
 /// Checks an identifier: non-empty, at most `max` bytes, only `[A-Za-z0-9_-]`.
-pub(crate) fn check_id(what: &'static str, s: &str, max: usize) -> Result<(), NameError> {
+pub fn check_id(what: &'static str, s: &str, max: usize) -> Result<(), NameError> {
     if s.is_empty() {
         return Err(NameError::Empty { what });
     }

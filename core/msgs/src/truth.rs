@@ -98,8 +98,13 @@ impl Truth {
     /// Flag: the drive is braking, not following setpoints (`ENABLE` clear, or no setpoint
     /// within the drive's timeout): what the drive really did after a fault.
     pub const BRAKED: u32 = 1 << 5;
+    /// Flag: the plate is clamped on its support (a bench stand, `cdpr sim --support`): it
+    /// cannot move and the cables' tensions are unknown (`tensions` are 0). Added within v1:
+    /// the layout is unchanged, only a bit that was always 0 is now defined.
+    pub const ON_SUPPORT: u32 = 1 << 6;
     /// Every flag v1 defines.
-    pub const KNOWN_FLAGS: u32 = Self::SLACK | Self::FELL | (0b111 * Self::SLIP_1) | Self::BRAKED;
+    pub const KNOWN_FLAGS: u32 =
+        Self::SLACK | Self::FELL | (0b111 * Self::SLIP_1) | Self::BRAKED | Self::ON_SUPPORT;
 
     /// Whether `flag` is set.
     pub fn has(&self, flag: u32) -> bool {

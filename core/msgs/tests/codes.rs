@@ -3,9 +3,10 @@
 use std::collections::HashSet;
 
 use cdpr_msgs::{
-    isolated_config, CommandMode, Event, EventKind, NameError, OperatorCommand, Reason, SafetyState,
-    ServiceNames, Stream, UnknownCode, MAX_ROBOT_NAME_LEN,
+    CommandMode, Event, EventKind, NameError, OperatorCommand, Reason, SafetyState, ServiceNames, Stream,
+    UnknownCode, MAX_ROBOT_NAME_LEN,
 };
+use cdpr_testing::isolated_config;
 
 /// Checks one enum: codes and names round-trip, are unique, names are snake_case, and the
 /// first code past the table is refused with the enum's kind.
@@ -109,6 +110,7 @@ fn codes_are_pinned() {
             "invalid_payload",
             "core_lost",
             "not_the_holder_session",
+            "plate_on_support",
         ]
     );
     assert!(Reason::ALL.iter().enumerate().all(|(i, r)| r.code() == i as u32));

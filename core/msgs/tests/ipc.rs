@@ -6,7 +6,8 @@
 
 use std::time::Duration;
 
-use cdpr_msgs::{isolated_config, OperatorCommand, ServiceNames, Telemetry};
+use cdpr_msgs::{OperatorCommand, ServiceNames, Telemetry};
+use cdpr_testing::isolated_config;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,

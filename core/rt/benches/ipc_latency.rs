@@ -1,4 +1,4 @@
-//! IPC latency, all on an isolated iceoryx2 prefix (`cdpr_msgs::isolated_config`),
+//! IPC latency, all on an isolated iceoryx2 prefix (`cdpr_testing::isolated_config`),
 //! two threads busy-polling (this VM has 2 vCPUs, so each thread has a core):
 //!
 //! - (a) raw iceoryx2: `OperatorCommand` (240 B) ping, `DriveSetpoint` (152 B) pong, default
@@ -24,10 +24,10 @@ use std::time::{Duration, Instant};
 
 use cdpr_rt::ipc::{node, wait, ClientPorts, Config, CorePorts, DrivePorts, PORT_SETTINGS};
 use cdpr_rt::msgs::{
-    isolated_config, DriveFeedback, DriveSetpoint, OperatorCommand, ServiceNames, Telemetry,
-    IDENTITY_QUATERNION,
+    DriveFeedback, DriveSetpoint, OperatorCommand, ServiceNames, Telemetry, IDENTITY_QUATERNION,
 };
 use cdpr_rt::{CoreCycle, CoreTick, TickConfig, TickOutputs};
+use cdpr_testing::isolated_config;
 use common::{header, row, Stats};
 use iceoryx2::prelude::*;
 

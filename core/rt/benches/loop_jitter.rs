@@ -242,7 +242,7 @@ fn steal_ticks() -> Option<u64> {
 fn main() {
     let secs = common::env_secs("CDPR_JITTER_SECS", 60.0);
     let modes = std::env::var("CDPR_JITTER_MODES").unwrap_or_else(|_| "sleep,spin".into());
-    let config = cdpr_rt::msgs::isolated_config("bench_jitter").unwrap();
+    let config = cdpr_testing::isolated_config("bench_jitter").unwrap();
     for mode in modes.split(',') {
         let (base, rt) = match mode.strip_suffix("-rt") {
             Some(b) => (b, true),

@@ -70,6 +70,30 @@ impl SimDrive {
         home: Vector3,
         controller: ControllerKind,
     ) -> Result<Self, SimStartError> {
+        Self::build(robot, plant, home, controller, false)
+    }
+
+    /// A simulator whose plate is clamped level on a support (a bench stand) at `support`,
+    /// as for the paper's Trajectory 1: the plate never moves whatever the winches do, the
+    /// cable loops only turn the omni-wheels, and the true tensions are unknown (the truth
+    /// says `ON_SUPPORT`). It starts where a core in bench mode (`TickConfig::support`)
+    /// commands the support pose.
+    pub fn clamped(
+        robot: &Robot,
+        plant: &SimParams,
+        support: Vector3,
+        controller: ControllerKind,
+    ) -> Result<Self, SimStartError> {
+        Self::build(robot, plant, support, controller, true)
+    }
+
+    fn build(
+        robot: &Robot,
+        plant: &SimParams,
+        home: Vector3,
+        controller: ControllerKind,
+        on_support: bool,
+    ) -> Result<Self, SimStartError> {
         let mut c = AnyController::new(controller, robot);
         let mut out = ControlOutput::at_rest(Vector8::zeros());
         let setpoint = Setpoint {
@@ -82,7 +106,7 @@ impl SimDrive {
             sphere_omega: Vector3::zeros(),
             sphere_omega_dot: Vector3::zeros(),
             sphere_orientation_target: Matrix3::identity(),
-            on_support: false,
+            on_support,
         };
         c.step(
             &ControlInput {
@@ -99,7 +123,10 @@ impl SimDrive {
             return Err(SimStartError::Home([home.x, home.y, home.z]));
         }
         let guess = Guess::from_pose(robot, &out.pose, &out.phi, &Vector3::zeros());
-        let plate = KinetostaticPlate::new(robot, ForwardOptions::default(), guess);
+        let mut plate = KinetostaticPlate::new(robot, ForwardOptions::default(), guess);
+        if on_support {
+            plate.rest_on_support(out.pose)?;
+        }
         let plant = match Plant::new(robot, plant, plate, out.q_cmd, &Matrix3::identity()) {
             Ok(p) => p,
             Err(e) => match e {},
@@ -195,6 +222,7 @@ impl SimDrive {
         t.set(Truth::SLACK, report.slack.iter().any(|s| *s));
         t.set(Truth::FELL, report.status == cdpr_model::sim::PlateStatus::Fell);
         t.set(Truth::BRAKED, !self.enabled);
+        t.set(Truth::ON_SUPPORT, self.plant.plate_model.on_support());
         for (k, slipping) in sphere.slipping.iter().enumerate() {
             t.set(Truth::SLIP_1 << k, *slipping);
         }

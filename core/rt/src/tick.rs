@@ -66,6 +66,7 @@ use cdpr_model::control::{
 };
 use cdpr_model::geometry::rotation::{exp_so3, theta_e};
 use cdpr_model::kinetostatics::{ForwardOptions, ForwardSolution, Guess, PlateEstimator};
+use cdpr_model::sim::wheel_angles_from_loops;
 use cdpr_model::tension::{Method, Mode, TensionSolver};
 use cdpr_model::{Matrix3, Pose, Robot, Vector3, Vector8, N_CABLES, N_LOOPS};
 mod inputs;
@@ -91,6 +92,13 @@ const _: () = assert!(N_CABLES == cdpr_msgs::N_MOTORS && N_LOOPS == cdpr_msgs::N
 /// Capacity margin (N) above the minimum at which a workspace clamp is over.
 pub const CLAMP_HYSTERESIS_N: f64 = 0.5;
 
+/// How far (m) a target or a trajectory's plate position may lie from the support in bench
+/// mode and still count as on it: the support's own placement tolerance. ASSUMPTION: 1 mm.
+pub const SUPPORT_TOLERANCE_M: f64 = 1e-3;
+/// How far (Frobenius norm of `R − I`, ≈ rad) a trajectory's held plate orientation may be
+/// from level in bench mode. ASSUMPTION: 1 mrad.
+pub const SUPPORT_TOLERANCE_RAD: f64 = 1e-3;
+
 /// Most events one tick reports; more are counted in [`TickOutputs::events_dropped`].
 pub const MAX_EVENTS: usize = 16;
 
@@ -106,6 +114,11 @@ pub struct TickConfig {
     pub controller: ControllerKind,
     /// Where the setpoint starts (plate position, F0, m).
     pub home: Vector3,
+    /// Bench mode: the plate is clamped level on a support at this position (F0, m), as
+    /// for the paper's Trajectory 1. Every setpoint is then on the support (the command is
+    /// the support pose, only the wheels turn the sphere), the support is home, and a
+    /// command that would move the plate is refused with `plate_on_support`.
+    pub support: Option<Vector3>,
     /// Forward kinetostatics options of the pose estimate (stability must be on for the
     /// estimator to follow a falling plate).
     pub estimate: ForwardOptions,
@@ -147,6 +160,7 @@ impl TickConfig {
             },
             controller: ControllerKind::Kinetostatic,
             home: (p_min + p_max) * 0.5,
+            support: None,
             // Stability on: the estimator must tell an unstable branch (which no real plate
             // stays on) from the stable one the plate falls to (`PlateEstimator`).
             estimate: ForwardOptions::default(),
@@ -266,6 +280,9 @@ pub struct CoreTick {
     feedback_fault: u32,
     estimate: Option<ForwardSolution>,
     estimator: PlateEstimator,
+    /// Bench mode: the support pose and the cable lengths there (for the wheel angles);
+    /// `None` without a support, or when the support pose is out of the robot's reach.
+    bench: Option<(Pose, Vector8)>,
     sphere_rate: Option<Vector3>,
     tilt_measured: Option<f64>,
     /// The sphere orientation the shaped rates add up to (`0R2` target, from the identity at
@@ -288,7 +305,10 @@ pub struct CoreTick {
 
 impl CoreTick {
     /// A tick for `robot` (cloned once here) with `cfg`. Starts stopped at `cfg.home`.
-    pub fn new(robot: &Robot, cfg: TickConfig) -> Self {
+    pub fn new(robot: &Robot, mut cfg: TickConfig) -> Self {
+        if let Some(s) = cfg.support {
+            cfg.home = s;
+        }
         let controller = AnyController::new(cfg.controller, robot);
         let mut tick = Self {
             robot: robot.clone(),
@@ -316,6 +336,10 @@ impl CoreTick {
             feedback_fault: 0,
             estimate: None,
             estimator: PlateEstimator::new(cfg.estimate),
+            bench: cfg.support.and_then(|p| {
+                let pose = Pose::at(p);
+                robot.cables(&pose).ok().map(|c| (pose, c.lengths))
+            }),
             sphere_rate: None,
             tilt_measured: None,
             sphere_target: Matrix3::identity(),
@@ -381,6 +405,23 @@ impl CoreTick {
     }
 
     fn setpoint(&self, t: f64) -> Setpoint {
+        let sp = self.free_setpoint(t);
+        match self.cfg.support {
+            // Commands that would move the plate were refused (`take_command`), so this
+            // only says what the support does: hold the plate level where it is.
+            Some(p) => Setpoint {
+                plate_position: p,
+                plate_velocity: Vector3::zeros(),
+                plate_acceleration: Vector3::zeros(),
+                plate_orientation: Matrix3::identity(),
+                on_support: true,
+                ..sp
+            },
+            None => sp,
+        }
+    }
+
+    fn free_setpoint(&self, t: f64) -> Setpoint {
         if let Some(sp) = &self.trajectory_sp {
             // The shaped (and workspace-checked) position; the rest from the trajectory.
             return Setpoint {

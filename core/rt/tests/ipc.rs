@@ -3,9 +3,10 @@
 
 mod support;
 
-use cdpr_msgs::{isolated_config, DriveFeedback, EventKind, OperatorCommand, ServiceNames, Telemetry};
+use cdpr_msgs::{DriveFeedback, EventKind, OperatorCommand, ServiceNames, Telemetry};
 use cdpr_rt::ipc::{node, ClientPorts, CorePorts, DrivePorts};
 use cdpr_rt::{TickInputs, TickOutputs};
+use cdpr_testing::isolated_config;
 
 #[test]
 fn a_command_through_the_ports_moves_the_setpoint_the_drive_receives() {

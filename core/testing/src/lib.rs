@@ -5,6 +5,14 @@
 //! [`allocs`] before and after the code under test.
 //!
 //! The count is per thread, so the test harness's own threads cannot disturb it.
+//!
+//! With the `iceoryx` feature, [`isolated_config`]: an iceoryx2 config with a private
+//! prefix, so cross-process tests run in parallel on one host.
+
+#[cfg(feature = "iceoryx")]
+mod iceoryx;
+#[cfg(feature = "iceoryx")]
+pub use iceoryx::{isolated_config, IsolatedConfig};
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -49,6 +49,7 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
                 (Telemetry::FEASIBLE, "feasible"),
                 (Telemetry::COMPENSATION_ACTIVE, "comp"),
                 (Telemetry::TASK_CONTROL, "task"),
+                (Telemetry::ON_SUPPORT, "support"),
                 (Telemetry::PLAYBACK, "PLAYBACK"),
                 (Telemetry::ESTIMATE_VALID, "est"),
             ] {

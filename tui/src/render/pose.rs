@@ -66,7 +66,15 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
         "off"
     };
     let lines = vec![
-        Line::raw(format!("pos {}{}", xyz(p), if est { "" } else { " (cmd)" })),
+        Line::raw(format!(
+            "pos {}{}",
+            xyz(p),
+            match (t.has(Telemetry::ON_SUPPORT), est) {
+                (true, _) => " (on support)",
+                (false, true) => "",
+                (false, false) => " (cmd)",
+            }
+        )),
         Line::raw(format!("cmd {}", xyz(t.commanded_position))),
         Line::raw(format!(
             "rpy r {:6.2}°  p {:6.2}°  y {:6.2}°",

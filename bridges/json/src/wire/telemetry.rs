@@ -39,6 +39,10 @@ pub struct TelemetryJson {
     /// relaxed to the bounds. Absent in recordings made before it existed.
     #[serde(default)]
     pub margin_relaxed: bool,
+    /// The plate rests on its support (bench mode or an on-support trajectory segment):
+    /// the command is the support pose, only the wheels move. Absent in older recordings.
+    #[serde(default)]
+    pub on_support: bool,
     /// This sample is re-published from a recording, not live.
     pub playback: bool,
     /// The pose estimate converged.
@@ -111,6 +115,7 @@ impl From<&Telemetry> for TelemetryJson {
             compensation_active: t.has(Telemetry::COMPENSATION_ACTIVE),
             task_control: t.has(Telemetry::TASK_CONTROL),
             margin_relaxed: t.has(Telemetry::MARGIN_RELAXED),
+            on_support: t.has(Telemetry::ON_SUPPORT),
             playback: t.has(Telemetry::PLAYBACK),
             estimate_valid: t.has(Telemetry::ESTIMATE_VALID),
             unknown_flags: codes::unknown_bits(t.flags, Telemetry::KNOWN_FLAGS),
@@ -183,6 +188,7 @@ impl TryFrom<&TelemetryJson> for Telemetry {
         t.set(Telemetry::COMPENSATION_ACTIVE, j.compensation_active);
         t.set(Telemetry::TASK_CONTROL, j.task_control);
         t.set(Telemetry::MARGIN_RELAXED, j.margin_relaxed);
+        t.set(Telemetry::ON_SUPPORT, j.on_support);
         t.set(Telemetry::PLAYBACK, j.playback);
         t.set(Telemetry::ESTIMATE_VALID, j.estimate_valid);
         t.set(Telemetry::TILT_MEASURED_VALID, j.tilt_measured.is_some());

@@ -27,6 +27,10 @@ pub struct TruthJson {
     /// The drive is braking (not following setpoints). Absent in older recordings: false.
     #[serde(default)]
     pub braked: bool,
+    /// The plate is clamped on its support (tensions unknown, 0). Absent in older
+    /// recordings: false.
+    #[serde(default)]
+    pub on_support: bool,
     /// Flag bits this version does not define (absent when none); refused on decode.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unknown_flags: Option<u32>,
@@ -66,6 +70,7 @@ impl From<&Truth> for TruthJson {
             fell: t.has(Truth::FELL),
             slipping: std::array::from_fn(|k| t.has(Truth::SLIP_1 << k)),
             braked: t.has(Truth::BRAKED),
+            on_support: t.has(Truth::ON_SUPPORT),
             unknown_flags: codes::unknown_bits(t.flags, Truth::KNOWN_FLAGS),
             plate_position: t.plate_position,
             plate_orientation: t.plate_orientation,
@@ -109,6 +114,7 @@ impl TryFrom<&TruthJson> for Truth {
         t.set(Truth::SLACK, j.slack);
         t.set(Truth::FELL, j.fell);
         t.set(Truth::BRAKED, j.braked);
+        t.set(Truth::ON_SUPPORT, j.on_support);
         for (k, s) in j.slipping.iter().enumerate() {
             t.set(Truth::SLIP_1 << k, *s);
         }

@@ -19,8 +19,7 @@ use zenoh::query::{Query, Queryable};
 use zenoh::sample::SampleKind;
 use zenoh::{Session, Wait};
 
-use super::json::{decode_command, decode_control};
-use crate::bridge::BridgeError;
+use super::json::{decode_command, decode_control, event_json};
 use crate::egress::{Announcement, Sink};
 use crate::hub::Hub;
 use crate::keys::Keys;
@@ -71,7 +70,7 @@ impl Sink for ZenohJson {
     }
 
     fn event(&self, a: &Announcement) {
-        self.put(&self.events, encode(&a.to_json()));
+        self.put(&self.events, encode(&event_json(a)));
     }
 }
 
@@ -90,7 +89,7 @@ pub struct Declarations {
 
 /// Declares the API on `session`, handing everything to `hub`. `alive` comes last: a
 /// client that sees it can use every other key.
-pub fn declare(session: &Session, keys: &Keys, hub: &Arc<Hub>) -> Result<Declarations, BridgeError> {
+pub fn declare(session: &Session, keys: &Keys, hub: &Arc<Hub>) -> Result<Declarations, DeclareError> {
     let commands = declare_commands(session, keys, hub.clone())?;
     let control = declare_control(session, keys, hub.clone())?;
     let status = declare_status(session, keys, hub.clone())?;
@@ -109,8 +108,17 @@ pub fn declare(session: &Session, keys: &Keys, hub: &Arc<Hub>) -> Result<Declara
     })
 }
 
-fn declare_error(key: String) -> impl FnOnce(zenoh::Error) -> BridgeError {
-    move |e| BridgeError::Declare {
+/// A key of the API could not be declared on the session (Zenoh's error, as text: its
+/// boxed error is not `std::error::Error` itself).
+#[derive(Debug, thiserror::Error)]
+#[error("cannot declare `{key}` on Zenoh: {message}")]
+pub struct DeclareError {
+    pub key: String,
+    pub message: String,
+}
+
+fn declare_error(key: String) -> impl FnOnce(zenoh::Error) -> DeclareError {
+    move |e| DeclareError {
         key,
         message: e.to_string(),
     }
@@ -147,7 +155,7 @@ fn query_bytes(q: &Query) -> Vec<u8> {
 
 /// `cmd/*`: every command kind, its payload type chosen by the key; the attachment is the
 /// sender's control token. Refusals are announced by the hub (a put has no reply).
-fn declare_commands(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Subscriber<()>, BridgeError> {
+fn declare_commands(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Subscriber<()>, DeclareError> {
     let k = keys.clone();
     session
         .declare_subscriber(keys.commands())
@@ -164,7 +172,7 @@ fn declare_commands(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Sub
 }
 
 /// `control`: acquire, renew, release; the reply carries the token of a granted acquire.
-fn declare_control(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Queryable<()>, BridgeError> {
+fn declare_control(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Queryable<()>, DeclareError> {
     session
         .declare_queryable(keys.control())
         .callback(move |q| {
@@ -180,7 +188,7 @@ fn declare_control(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Quer
 }
 
 /// `status`: the core link, the holder, the counters.
-fn declare_status(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Queryable<()>, BridgeError> {
+fn declare_status(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Queryable<()>, DeclareError> {
     session
         .declare_queryable(keys.status())
         .callback(move |q| reply_json(&q, encode(&hub.status())))
@@ -189,7 +197,7 @@ fn declare_status(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Query
 }
 
 /// `config`: the robot config, for remote displays.
-fn declare_config(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Queryable<()>, BridgeError> {
+fn declare_config(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Queryable<()>, DeclareError> {
     session
         .declare_queryable(keys.config())
         .callback(move |q| reply_json(&q, encode(&hub.config())))
@@ -198,7 +206,7 @@ fn declare_config(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Query
 }
 
 /// `check`: is a pose reachable (validated like `cmd/pose` first)?
-fn declare_check(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Queryable<()>, BridgeError> {
+fn declare_check(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Queryable<()>, DeclareError> {
     session
         .declare_queryable(keys.check())
         .callback(move |q| {
@@ -214,7 +222,7 @@ fn declare_check(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Querya
 
 /// `operators/*` liveliness (with history: operators already present count): an
 /// operator's presence, needed to acquire; its loss stops the robot if it held control.
-fn declare_operators(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Subscriber<()>, BridgeError> {
+fn declare_operators(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Subscriber<()>, DeclareError> {
     let k = keys.clone();
     session
         .liveliness()
@@ -242,7 +250,7 @@ fn declare_operators(session: &Session, keys: &Keys, hub: Arc<Hub>) -> Result<Su
 }
 
 /// `alive`: the bridge's own liveliness token.
-fn declare_alive(session: &Session, keys: &Keys) -> Result<LivelinessToken, BridgeError> {
+fn declare_alive(session: &Session, keys: &Keys) -> Result<LivelinessToken, DeclareError> {
     session
         .liveliness()
         .declare_token(keys.alive())

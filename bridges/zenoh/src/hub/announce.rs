@@ -44,7 +44,7 @@ impl Hub {
     /// A control request refused because it did not come from the holder's session:
     /// announced like a rejected command, so an impersonation attempt is visible to all.
     pub(super) fn publish_control_refusal(&self, call: &ControlCall, reply: &ControlReply, reason: Reason) {
-        let action = format!("{:?}", call.action).to_lowercase();
+        let action = call.action.as_str();
         let why = reply.reason.clone().unwrap_or_default();
         tracing::warn!(operator = %call.operator, %action, %reason, "control request refused: {why}");
         let mut e = Event::new(EventKind::CommandRejected, reason, 0, 0);
@@ -57,7 +57,8 @@ impl Hub {
     pub(super) fn publish_control_granted(&self, call: &ControlCall) {
         let mut e = Event::new(EventKind::ControlChanged, Reason::OperatorRequest, 0, 0);
         e.source_id = call.operator.to_bytes();
-        let what = format!("`{}`: {:?} granted", call.operator, call.action).to_lowercase();
+        // The operator id as it is (ids are case-sensitive): only the action is a word.
+        let what = format!("`{}`: {} granted", call.operator, call.action.as_str());
         self.publish_event(e, None, Some(what));
     }
 

@@ -174,3 +174,30 @@ fn an_operator_vanishing_stops_the_robot_and_is_announced() {
     assert_eq!(out[0].mode(), Ok(CommandMode::Hold));
     assert_eq!(out[0].source(), Some("bridge"));
 }
+
+/// Operator ids are case-sensitive: the "granted" and "refused" sentences name the operator
+/// exactly as it is (they used to lowercase the whole sentence, id included).
+#[test]
+fn announcements_keep_the_operator_id_as_it_is() {
+    let (hub, rec, _kicked) = hub();
+    hub.operator_present(id("Alice_B"));
+    let t = acquire(&hub, "Alice_B");
+    let [e] = rec.take().try_into().unwrap();
+    assert_eq!(e.message.as_deref(), Some("`Alice_B`: acquire granted"));
+    let call = ControlCall {
+        operator: id("Alice_B"),
+        action: ControlAction::Renew,
+        lease_s: None,
+    };
+    assert!(!hub.control(&call, None, |_| {}).granted);
+    let [e] = rec.take().try_into().unwrap();
+    let msg = e.message.unwrap();
+    assert!(msg.starts_with("control renew by `Alice_B` refused"), "{msg}");
+    let release = ControlCall {
+        action: ControlAction::Release,
+        ..call
+    };
+    assert!(hub.control(&release, Some(&t), |_| {}).granted);
+    let [e] = rec.take().try_into().unwrap();
+    assert_eq!(e.message.as_deref(), Some("`Alice_B`: release granted"));
+}

@@ -36,7 +36,7 @@ fn request(who: &str, action: ControlAction) -> ControlCall {
 /// Acquires for `who`; the token is `token(who's first byte)`.
 fn acquire(i: &mut Ingress, who: &str, now: u64) -> ControlToken {
     let t = token(who.as_bytes()[0]);
-    let d = i.on_control(&request(who, ControlAction::Acquire), None, t.clone(), now);
+    let d = i.on_control(&request(who, ControlAction::Acquire), None, Some(t.clone()), now);
     assert!(d.reply.granted, "{d:?}");
     assert_eq!(d.reply.token, Some(t.to_hex()));
     t
@@ -84,7 +84,7 @@ fn only_the_holder_moves_the_robot() {
     let out = drained(&mut i);
     assert_eq!(out.len(), 1);
     assert_eq!(out[0].source(), Some("alice"));
-    assert_eq!(i.counters.not_in_control, 2);
+    assert_eq!(i.counters().not_in_control, 2);
 }
 
 #[test]
@@ -114,7 +114,7 @@ fn a_flood_is_coalesced_and_counted() {
     }
     let out = drained(&mut i);
     assert_eq!(out.len(), 1);
-    assert_eq!(i.counters.commands_coalesced, 9_999);
+    assert_eq!(i.counters().commands_coalesced, 9_999);
     assert_eq!(
         out[0].plate_linear_velocity[0], 0.1,
         "the newest command survives"
@@ -163,8 +163,8 @@ fn invalid_payloads_are_named_and_never_queued() {
         );
     }
     assert!(drained(&mut i).is_empty());
-    assert_eq!(i.counters.commands_rejected, 4);
-    assert_eq!(i.counters.invalid_payloads, 3);
+    assert_eq!(i.counters().commands_rejected, 4);
+    assert_eq!(i.counters().invalid_payloads, 3);
 }
 
 #[test]
@@ -178,8 +178,8 @@ fn losing_control_queues_a_stop_and_drops_the_holders_commands() {
     let out = drained(&mut i);
     assert_eq!(out.len(), 1);
     assert_eq!(out[0].mode(), Ok(CommandMode::Hold));
-    assert_eq!(out[0].source(), Some(BRIDGE_SOURCE));
-    assert!(i.arbiter.holder().is_none());
+    assert_eq!(out[0].source(), Some(SourceId::BRIDGE.as_str()));
+    assert!(i.arbiter().holder().is_none());
 
     let _ = acquire(&mut i, "bob", 2 * S);
     assert!(i.operator_gone(sid("alice"), 2 * S).is_none(), "not the holder");
@@ -194,7 +194,7 @@ fn releasing_control_stops_the_robot() {
     cmd(&mut i, CommandKind::Velocity, &vel("alice", 0.1), 1).unwrap();
     let t = token(b'a');
     let req = request("alice", ControlAction::Release);
-    assert!(i.on_control(&req, Some(&t), token(0), 2).reply.granted);
+    assert!(i.on_control(&req, Some(&t), Some(token(0)), 2).reply.granted);
     let out = drained(&mut i);
     assert_eq!(out.len(), 1, "the queued velocity is dropped");
     assert_eq!(out[0].mode(), Ok(CommandMode::Hold));
@@ -218,14 +218,14 @@ fn another_session_writing_the_holders_id_is_refused() {
             ControlAction::Release,
             ControlAction::Acquire,
         ] {
-            let d = i.on_control(&request("alice", action), wrong.as_ref(), token(9), 2);
+            let d = i.on_control(&request("alice", action), wrong.as_ref(), Some(token(9)), 2);
             assert!(!d.reply.granted);
             assert_eq!(d.refused, Some(Reason::NotTheHolderSession));
         }
     }
     assert!(drained(&mut i).is_empty());
-    assert_eq!(i.counters.not_the_holder_session, 8);
-    assert_eq!(i.arbiter.holder(), Some(sid("alice")));
+    assert_eq!(i.counters().not_the_holder_session, 8);
+    assert_eq!(i.arbiter().holder(), Some(sid("alice")));
     i.on_command(
         decode_command(CommandKind::Velocity, &vel("alice", 0.1)),
         Some(&t),
@@ -260,9 +260,12 @@ fn any_estop_put_stops_the_robot_whatever_its_payload() {
             "{:?}",
             String::from_utf8_lossy(&p[..p.len().min(40)])
         );
-        assert_eq!(out[0].source(), Some(if valid { "bob" } else { BRIDGE_SOURCE }));
+        assert_eq!(
+            out[0].source(),
+            Some(if valid { "bob" } else { SourceId::BRIDGE.as_str() })
+        );
     }
-    assert_eq!(i.counters.estops_with_invalid_payload, 6);
+    assert_eq!(i.counters().estops_with_invalid_payload, 6);
     // Also without a core link: an e-stop is never held back.
     i.set_core(CoreLink::Lost);
     put(&mut i, CommandKind::Estop, b"", None, 2).unwrap();
@@ -308,17 +311,22 @@ fn without_the_core_nothing_moves_and_control_is_frozen() {
     let r = cmd(&mut i, CommandKind::Velocity, &vel("alice", 0.1), 1).unwrap_err();
     assert_eq!(r.reason(), Reason::CoreLost);
     for action in [ControlAction::Renew, ControlAction::Acquire] {
-        let d = i.on_control(&request("alice", action), Some(&t), token(9), 2);
+        let d = i.on_control(&request("alice", action), Some(&t), Some(token(9)), 2);
         assert_eq!((d.reply.granted, d.refused), (false, Some(Reason::CoreLost)));
     }
-    let d = i.on_control(&request("bob", ControlAction::Acquire), None, token(9), 2);
+    let d = i.on_control(&request("bob", ControlAction::Acquire), None, Some(token(9)), 2);
     assert_eq!(d.refused, Some(Reason::CoreLost));
     assert!(drained(&mut i).is_empty());
     i.set_core(CoreLink::Live);
     cmd(&mut i, CommandKind::Velocity, &vel("alice", 0.1), 3).unwrap();
     // Release stays possible while the core is lost.
     i.set_core(CoreLink::Lost);
-    let d = i.on_control(&request("alice", ControlAction::Release), Some(&t), token(9), 4);
+    let d = i.on_control(
+        &request("alice", ControlAction::Release),
+        Some(&t),
+        Some(token(9)),
+        4,
+    );
     assert!(d.reply.granted);
 }
 
@@ -340,7 +348,12 @@ fn a_watchdog_stop_of_a_motion_needs_a_renew_before_moving_again() {
     );
     let r = cmd(&mut i, CommandKind::Velocity, &vel("alice", 0.1), 2).unwrap_err();
     assert_eq!(r.reason(), Reason::CommandTimeout);
-    let d = i.on_control(&request("alice", ControlAction::Renew), Some(&t), token(9), 3);
+    let d = i.on_control(
+        &request("alice", ControlAction::Renew),
+        Some(&t),
+        Some(token(9)),
+        3,
+    );
     assert!(d.reply.granted);
     cmd(&mut i, CommandKind::Velocity, &vel("alice", 0.1), 4).unwrap();
 }
@@ -395,6 +408,6 @@ fn refusals_keep_their_order_fields_and_sentences() {
         (Reason::InvalidPayload, None, None)
     );
     assert!(matches!(r.refusal, Refusal::Malformed(_)));
-    assert_eq!(i.counters.commands_rejected, 4);
-    assert_eq!(i.counters.refused_core_lost, 1);
+    assert_eq!(i.counters().commands_rejected, 4);
+    assert_eq!(i.counters().refused_core_lost, 1);
 }

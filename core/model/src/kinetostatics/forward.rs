@@ -112,6 +112,24 @@ pub struct ForwardSolution {
 }
 
 impl ForwardSolution {
+    /// A plate held by a fixture (a support) at `pose`: nothing is solved, the pose is
+    /// known, the wheel angles are `phi`, the tensions unknown (0).
+    pub fn held(pose: Pose, phi: Vector3) -> Self {
+        Self {
+            pose,
+            phi,
+            tensions: Vector8::zeros(),
+            iterations: 0,
+            length_residual: 0.0,
+            force_residual: 0.0,
+            converged: true,
+            status: ForwardStatus::Converged,
+            slack: [false; N_CABLES],
+            stability: Stability::unknown(),
+            relaxed: false,
+        }
+    }
+
     /// This solution as the warm start of the next solve.
     pub fn guess(&self) -> Guess {
         Guess {

@@ -44,8 +44,14 @@ impl CoreTick {
         // The seed, when the estimator has no converged estimate to start from.
         let phi = self.control.phi + self.phi_offset;
         let seed = Guess::from_pose(&self.robot, &self.control.pose, &phi, &zero);
-        let sol = *self.estimator.update(&self.robot, &q, &seed);
-        self.estimate = Some(sol);
+        self.estimate = match &self.bench {
+            // Clamped: the pose is the support's, the loops only turn the wheels.
+            Some((pose, lengths)) => Some(ForwardSolution::held(
+                *pose,
+                wheel_angles_from_loops(&self.robot, &q, lengths),
+            )),
+            None => Some(*self.estimator.update(&self.robot, &q, &seed)),
+        };
 
         self.sphere_rate = match (fb.imu_gyro(), fb.imu_orientation()) {
             (Some(g), Some(qs)) => Some(matrix_of(qs) * Vector3::new(g[0], g[1], g[2])),
@@ -94,6 +100,10 @@ impl CoreTick {
         if motion && self.safety.state() == ModelState::Restarted {
             // Nothing moves after a restart until the holder resets (lifecycle.rs).
             reject(self, out, &Rejection::new("mode", Reason::CoreRestarted));
+            return;
+        }
+        if let Some(field) = self.moves_clamped_plate(mode, cmd) {
+            reject(self, out, &Rejection::new(field, Reason::PlateOnSupport));
             return;
         }
         match mode {
@@ -171,6 +181,34 @@ impl CoreTick {
             e.command_sequence = cmd.sequence;
             e.previous_mode = previous.code();
             self.push_event(out, e);
+        }
+    }
+
+    /// In bench mode (`TickConfig::support`), the field of a command that would move the
+    /// clamped plate: a plate velocity, a target away from the support, or a trajectory
+    /// that is not on the support throughout. `None` when the command only turns the
+    /// sphere, or without a support. An unknown trajectory is left to the caller.
+    fn moves_clamped_plate(&self, mode: CommandMode, cmd: &OperatorCommand) -> Option<&'static str> {
+        let s = self.cfg.support?;
+        let off = |p: &Vector3| (p - s).norm() > SUPPORT_TOLERANCE_M;
+        match mode {
+            CommandMode::Velocity => cmd
+                .plate_linear_velocity
+                .iter()
+                .any(|v| *v != 0.0)
+                .then_some("plate_linear_velocity"),
+            CommandMode::PoseTarget => off(&Vector3::from(cmd.plate_position)).then_some("plate_position"),
+            CommandMode::Trajectory => {
+                let name = cmd.trajectory_name().unwrap_or("");
+                let (_, t) = self.trajectories.iter().find(|(n, _)| n == name)?;
+                let level = (t.plate_orientation() - Matrix3::identity()).norm() <= SUPPORT_TOLERANCE_RAD;
+                let fits = level
+                    && t.segments()
+                        .iter()
+                        .all(|g| g.on_support && !off(&g.p0) && !off(&g.p1));
+                (!fits).then_some("trajectory")
+            }
+            _ => None,
         }
     }
 

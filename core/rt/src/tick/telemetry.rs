@@ -64,6 +64,7 @@ impl CoreTick {
             matches!(self.controller, AnyController::Task(_)),
         );
         t.set(Telemetry::MARGIN_RELAXED, c.margin_relaxed);
+        t.set(Telemetry::ON_SUPPORT, c.status == CommandStatus::OnSupport);
 
         t.sphere_rate_desired = arr3(&self.shaper.sphere_rate);
         t.wheel_rates = arr3(&c.phi_dot);
