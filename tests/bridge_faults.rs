@@ -159,16 +159,21 @@ fn a_frozen_or_killed_operator_loses_control_and_cannot_move_the_robot() {
     );
     let rest = state_until(state, "the robot at rest", || {}, |t| t.safety_state == "stopped");
     frozen.signal("CONT");
-    // It wakes and streams again: refused, and the robot stays put.
-    for _ in 0..5 {
-        let e = event_until(events, "the woken teleop's refusal", |e| {
-            e.kind == "command_rejected" && e.source_id.as_deref() == Some("frozen")
-        });
-        assert!(
-            ["rejected_not_in_control", "not_the_holder_session"].contains(&e.reason.as_str()),
-            "{e:?}"
-        );
-    }
+    // It wakes and streams again: refused, so it stops with an error, and the robot stays
+    // put.
+    let e = event_until(events, "the woken teleop's refusal", |e| {
+        e.kind == "command_rejected" && e.source_id.as_deref() == Some("frozen")
+    });
+    assert!(
+        ["rejected_not_in_control", "not_the_holder_session"].contains(&e.reason.as_str()),
+        "{e:?}"
+    );
+    assert!(!frozen.wait_exit(), "a refused teleop must fail");
+    assert!(
+        frozen.log().contains("the robot refused the command"),
+        "{}",
+        frozen.log()
+    );
     let after = newest(state);
     assert!(
         moved(&rest, &after) < 1e-3,
@@ -177,7 +182,6 @@ fn a_frozen_or_killed_operator_loses_control_and_cannot_move_the_robot() {
         after.commanded_position
     );
     assert!(watcher.status().unwrap().holder.is_none());
-    frozen.stop("KILL");
 
     // SIGKILL: the session's link closes, its liveliness token goes, and so does control.
     let mut killed = teleop("killed");

@@ -3,6 +3,11 @@
 that every message json-decodes and has the required properties of its channel's
 JSON Schema (top level, and for Foxglove scene entities one level down).
 
+Both of the package's readers are used the way a tool would call them:
+`make_reader(f).iter_messages()` (seeking, from the summary when there is one) and
+`NonSeekingReader(f).iter_messages()` (a linear read), and must agree. A killed recorder's
+file has no summary but must read all the same, up to its last whole chunk.
+
 Usage: python3 tests/mcap_read.py FILE.mcap
 """
 
@@ -10,7 +15,7 @@ import json
 import sys
 from collections import Counter
 
-from mcap.reader import make_reader
+from mcap.reader import NonSeekingReader, make_reader
 
 
 def main(path):
@@ -35,6 +40,10 @@ def main(path):
             assert sum(counts.values()) == summary.statistics.message_count
         names = [a.name for a in reader.iter_attachments()]
         assert "robot.toml" in names, names
+    with open(path, "rb") as f:
+        linear = Counter(c.topic for _, c, _ in NonSeekingReader(f).iter_messages())
+    assert linear == counts, (linear, counts)
+    print(f"summary: {'yes' if summary is not None else 'no (killed recorder?)'}")
     for topic, n in sorted(counts.items()):
         print(f"{topic}: {n} messages ok")
     return 0

@@ -238,3 +238,19 @@ fn equilibrium_settled_pose_meets_the_commanded_lengths() {
     }
     assert!(e["inverse"]["theta_e"].as_f64().unwrap() >= 0.0);
 }
+
+/// A position outside the frame, or outside the config's workspace box, is answered (the
+/// model is defined there) but with a warning that it is no place for the plate.
+#[test]
+fn a_position_outside_the_frame_or_the_workspace_box_is_warned_about() {
+    let err = |p: &str| String::from_utf8_lossy(&cdpr(&["pose", "--position", p]).stderr).into_owned();
+    let e = err("100,1,1");
+    assert!(
+        e.contains("warning: position [100.000, 1.000, 1.000] is outside the frame"),
+        "{e}"
+    );
+    let e = err("0.1,1.75,1.6");
+    assert!(e.contains("is outside the workspace box"), "{e}");
+    let e = err("2,1.75,1.6");
+    assert!(!e.contains("is outside"), "{e}");
+}

@@ -76,6 +76,29 @@ fn python_has_mcap() -> bool {
         .is_ok_and(|o| o.status.success())
 }
 
+/// The reference Python reader (`tests/mcap_read.py`: both of its readers, every message
+/// decoded and checked against its schema) reads `file`; skipped without `mcap` unless
+/// `CDPR_REQUIRE_PYTHON` is set (CI). Returns its output.
+fn python_reads(file: &Path) -> String {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mcap_read.py");
+    if python_has_mcap() {
+        let o = Command::new("python3").arg(&script).arg(file).output().unwrap();
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(
+            o.status.success(),
+            "mcap_read.py:\n{out}\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        eprintln!("{out}");
+        out
+    } else if std::env::var_os("CDPR_REQUIRE_PYTHON").is_some() {
+        panic!("CDPR_REQUIRE_PYTHON is set but `python3 -c 'import mcap'` fails");
+    } else {
+        eprintln!("skipping tests/mcap_read.py: python3 cannot import mcap (pip install mcap)");
+        String::new()
+    }
+}
+
 #[test]
 fn a_recorded_session_has_every_stream_exports_plays_back_and_replays_bit_for_bit() {
     let dir = temp_dir("rec-main");
@@ -177,21 +200,7 @@ fn a_recorded_session_has_every_stream_exports_plays_back_and_replays_bit_for_bi
     assert!(r2["max_abs_tension_diff"].as_f64().unwrap() > 0.0, "{r2}");
 
     // python: every message decodes and has its schema's required properties.
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mcap_read.py");
-    if python_has_mcap() {
-        let o = Command::new("python3").arg(&script).arg(&file).output().unwrap();
-        assert!(
-            o.status.success(),
-            "mcap_read.py:\n{}\n{}",
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        );
-        eprintln!("{}", String::from_utf8_lossy(&o.stdout));
-    } else if std::env::var_os("CDPR_REQUIRE_PYTHON").is_some() {
-        panic!("CDPR_REQUIRE_PYTHON is set but `python3 -c 'import mcap'` fails");
-    } else {
-        eprintln!("skipping tests/mcap_read.py: python3 cannot import mcap (pip install mcap)");
-    }
+    python_reads(&file);
 
     // play: onto another prefix; a client there sees telemetry flagged PLAYBACK.
     let ice2 = isolated_config("rec-play").unwrap();
@@ -240,6 +249,10 @@ fn a_killed_recorder_leaves_a_file_info_reads_by_linear_scan() {
         .any(|a| a == "robot.toml"));
     let text = ok(&["info", file.to_str().unwrap()]);
     assert!(text.contains("linear scan: the file has no summary"), "{text}");
+    // The reference readers open it as they are: it is a whole MCAP file up to its last
+    // chunk (they used to fail on the unfinished one).
+    let py = python_reads(&file);
+    assert!(py.is_empty() || py.contains("summary: no"), "{py}");
     // Export and replay read it too.
     ok(&[
         "export",
@@ -247,7 +260,10 @@ fn a_killed_recorder_leaves_a_file_info_reads_by_linear_scan() {
         "--csv",
         dir.join("csv").to_str().unwrap(),
     ]);
-    ok(&["replay", file.to_str().unwrap(), "--home", "2,1.75,1.6"]);
+    let text = ok(&["replay", file.to_str().unwrap(), "--home", "2,1.75,1.6"]);
+    // Values for people: no `Some(..)` / `None` of the Rust types.
+    assert!(!text.contains("Some(") && !text.contains("None"), "{text}");
+    assert!(text.contains("min tension margin recorded "), "{text}");
     // And play streams it, up to its last whole chunk.
     let ice2 = isolated_config("rec-kill-play").unwrap();
     let o = cdpr(&[
@@ -288,4 +304,25 @@ fn bad_play_and_record_option_combinations_are_refused() {
     let o = cdpr(&["play", "no-such.mcap", "--tui", "--to", "zenoh"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("not with --to zenoh"));
+}
+
+/// A file that is not there is said once, with the OS's reason once (it used to be
+/// repeated: once in the message, once as its source).
+#[test]
+fn a_missing_recording_is_reported_once() {
+    for args in [
+        &["info", "/nonexistent.mcap"][..],
+        &["export", "/nonexistent.mcap", "--csv", "/nonexistent-dir"],
+        &["replay", "/nonexistent.mcap"],
+    ] {
+        let o = cdpr(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?}");
+        assert_eq!(
+            err.matches("No such file or directory").count(),
+            1,
+            "{args:?}: {err}"
+        );
+        assert!(err.contains("/nonexistent.mcap"), "{err}");
+    }
 }

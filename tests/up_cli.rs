@@ -6,8 +6,9 @@ mod support;
 
 use cdpr_tui::{DataSource, Update};
 use cdpr_zenoh::{Client, Role, ZenohOptions};
+use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Stdio};
 use std::time::Duration;
 use support::{temp_dir, wait_for, Proc};
 
@@ -18,7 +19,9 @@ fn up_headless_serves_remote_clients_and_stops_on_sigint() {
     let ice = cdpr_testing::isolated_config("up-headless").unwrap();
     let prefix = ice.global.prefix.to_string();
     let logs = dir.join("children");
-    let mut up = Proc::spawn(
+    // Started away from the repository, as a user would: nothing may depend on the
+    // working directory (the trajectories are built in).
+    let mut up = Proc::spawn_in(
         "up",
         &[
             "up",
@@ -30,6 +33,7 @@ fn up_headless_serves_remote_clients_and_stops_on_sigint() {
             "--log-dir",
             logs.to_str().unwrap(),
         ],
+        &dir,
         &dir,
     );
     wait_for("`cdpr up` to say where to connect", || {
@@ -68,7 +72,7 @@ fn up_headless_serves_remote_clients_and_stops_on_sigint() {
         .map(|s| s.success())
         .unwrap_or(false);
     if has_zenoh {
-        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/python/operator.py");
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/python/remote_operator.py");
         let out = Command::new("python3")
             .arg(&script)
             .args(["--endpoint", ep, "--robot", "creator"])
@@ -79,7 +83,7 @@ fn up_headless_serves_remote_clients_and_stops_on_sigint() {
             String::from_utf8_lossy(&out.stdout),
             String::from_utf8_lossy(&out.stderr)
         );
-        assert!(out.status.success(), "operator.py failed:\n{text}");
+        assert!(out.status.success(), "remote_operator.py failed:\n{text}");
         assert!(text.contains("plate commanded x moved"), "{text}");
     } else {
         assert!(
@@ -88,6 +92,50 @@ fn up_headless_serves_remote_clients_and_stops_on_sigint() {
         );
         eprintln!("skipping the Python operator: `import zenoh` failed (pip install eclipse-zenoh==1.10.2)");
     }
+
+    // The built-in trajectories play; an unknown one fails the command (it used to print
+    // the rejection for as long as asked and exit 0).
+    let teleop = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_cdpr"))
+            .current_dir(&dir)
+            .args(["teleop", "-e", ep, "--operator", "tr"])
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let o = teleop(&["trajectory", "trajectory2", "--for", "2"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = teleop(&["trajectory", "no_such", "--for", "30"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("refused") && err.contains("unknown_trajectory"),
+        "{err}"
+    );
+
+    // `cdpr teleop watch | head -1`: the reader goes after one line; teleop ends quietly
+    // (it used to panic on the broken pipe, exit 101).
+    let mut watch = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+        .args(["teleop", "-e", ep, "watch", "--for", "30"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(watch.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(
+        first.starts_with("seq ") && first.contains("sphere rad/s des"),
+        "{first}"
+    );
+    let out = watch.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && !err.contains("panicked"),
+        "{:?}: {err}",
+        out.status
+    );
 
     assert!(up.stop("INT"), "cdpr up did not exit cleanly:\n{}", up.log());
     let log = up.log();

@@ -1,10 +1,11 @@
 //! `cdpr core`: the real-time loop on the iceoryx2 services, until SIGINT/SIGTERM; and the
 //! arguments every process on those services shares (`cdpr sim` uses them too).
 //!
-//! `--trajectories DIR` (default `configs/trajectories` when that directory exists): every
-//! `*.toml` file directly in DIR is loaded and validated at start, named by its file stem
-//! (`trajectory1.toml` is `trajectory1`); a `trajectory` command names one of them. A file
-//! that does not load is an error at start. `--rt` requests SCHED_FIFO (`--priority`),
+//! `--trajectories DIR`: every `*.toml` file directly in DIR is loaded and validated at
+//! start, named by its file stem (`trajectory1.toml` is `trajectory1`); a `trajectory`
+//! command names one of them. A file that does not load is an error at start. Without it,
+//! the trajectories built into the binary ([`EMBEDDED_TRAJECTORIES`], those of
+//! `configs/trajectories/`), wherever the core is started. `--rt` requests SCHED_FIFO (`--priority`),
 //! mlockall and, with `--cpu N`, CPU N for the loop; each refusal is a warning and the loop
 //! runs anyway (`cdpr_rt::rt`).
 
@@ -116,15 +117,33 @@ fn check_support(robot: &Robot, p: Vector3) -> Result<Vector3> {
     Ok(p)
 }
 
-/// Default trajectory directory (used when it exists).
-pub const DEFAULT_TRAJECTORIES: &str = "configs/trajectories";
+/// The paper's three trajectories and the workspace tour, built in like the default robot
+/// config, so that `cdpr teleop trajectory trajectory1` works from any directory.
+pub const EMBEDDED_TRAJECTORIES: [(&str, &str); 4] = [
+    (
+        "trajectory1",
+        include_str!("../../configs/trajectories/trajectory1.toml"),
+    ),
+    (
+        "trajectory2",
+        include_str!("../../configs/trajectories/trajectory2.toml"),
+    ),
+    (
+        "trajectory3",
+        include_str!("../../configs/trajectories/trajectory3.toml"),
+    ),
+    (
+        "workspace-tour",
+        include_str!("../../configs/trajectories/workspace-tour.toml"),
+    ),
+];
 
 #[derive(clap::Args, Debug)]
 pub struct CoreArgs {
     #[command(flatten)]
     pub process: ProcessArgs,
     /// Directory of trajectory files (`*.toml`, named by file stem) loaded at start.
-    /// Default: `configs/trajectories` if it exists, else none.
+    /// Default: the built-in ones (`trajectory1`-`3`, `workspace-tour`).
     #[arg(long, value_name = "DIR")]
     pub trajectories: Option<PathBuf>,
     /// Request real-time scheduling: SCHED_FIFO, mlockall and (with --cpu) a CPU. Each
@@ -166,19 +185,18 @@ pub fn load_trajectories(dir: &Path) -> Result<Vec<(String, Trajectory)>> {
     Ok(out)
 }
 
-/// The trajectories of `--trajectories DIR`, or of `configs/trajectories` when it exists
-/// (the core and a replay of it must know the same ones).
+/// The trajectories of `--trajectories DIR`, or the built-in ones (the core and a replay
+/// of it must know the same ones).
 pub fn trajectories_from(dir: Option<&Path>) -> Result<Vec<(String, Trajectory)>> {
     match dir {
         Some(d) => load_trajectories(d),
-        None => {
-            let d = Path::new(DEFAULT_TRAJECTORIES);
-            if d.is_dir() {
-                load_trajectories(d)
-            } else {
-                Ok(Vec::new())
-            }
-        }
+        None => EMBEDDED_TRAJECTORIES
+            .iter()
+            .map(|(name, text)| {
+                let t = Trajectory::from_toml_str(text, &format!("(built-in) {name}.toml"))?;
+                Ok((name.to_string(), t))
+            })
+            .collect(),
     }
 }
 
@@ -201,4 +219,26 @@ pub fn run(a: CoreArgs) -> Result<()> {
     let ticks = cdpr_rt::run::run_core_with(tick, &p.names, &p.config, rt.as_ref())?;
     eprintln!("cdpr core: stopped after {ticks} ticks");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The built-in trajectories are exactly the files of `configs/trajectories/`, each
+    /// loading as it does from the directory.
+    #[test]
+    fn the_built_in_trajectories_are_those_of_the_config_directory() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/trajectories");
+        let from_dir = load_trajectories(&dir).unwrap();
+        let built_in = trajectories_from(None).unwrap();
+        let names = |v: &[(String, Trajectory)]| v.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&built_in), names(&from_dir));
+        for ((n, a), (_, b)) in built_in.iter().zip(&from_dir) {
+            // Equal but for where they came from.
+            assert_eq!(a.segments(), b.segments(), "{n}");
+            assert_eq!(a.description(), b.description(), "{n}");
+            assert_eq!(a.plate_orientation(), b.plate_orientation(), "{n}");
+        }
+    }
 }

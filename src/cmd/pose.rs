@@ -49,6 +49,11 @@ pub fn run(a: PoseArgs) -> Result<()> {
         rpy[1].to_radians(),
         rpy[2].to_radians(),
     );
+    if let Some(w) = outside(&robot, &pose.p) {
+        // A warning, not an error: the model answers anywhere, but nobody should read the
+        // answer as a reachable pose.
+        eprintln!("warning: {w}");
+    }
     let report = PoseReport::compute(&robot, &pose, a.mode, a.method)?;
     let eq = a
         .equilibrium
@@ -66,6 +71,38 @@ pub fn run(a: PoseArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Why `p` is not a place the plate can be: outside the frame (the box of the exit
+/// points), or outside the workspace box of the config. `None` inside both.
+pub fn outside(robot: &Robot, p: &Vector3) -> Option<String> {
+    let lo = robot
+        .a
+        .iter()
+        .fold(Vector3::repeat(f64::INFINITY), |m, a| m.inf(a));
+    let hi = robot
+        .a
+        .iter()
+        .fold(Vector3::repeat(f64::NEG_INFINITY), |m, a| m.sup(a));
+    let inside = |lo: &Vector3, hi: &Vector3| (0..3).all(|i| lo[i] <= p[i] && p[i] <= hi[i]);
+    let f = |v: &Vector3| format!("[{:.3}, {:.3}, {:.3}]", v.x, v.y, v.z);
+    if !inside(&lo, &hi) {
+        Some(format!(
+            "position {} is outside the frame (exit points span {} .. {} m)",
+            f(p),
+            f(&lo),
+            f(&hi)
+        ))
+    } else if !inside(&robot.workspace_min, &robot.workspace_max) {
+        Some(format!(
+            "position {} is outside the workspace box {} .. {} m of the config",
+            f(p),
+            f(&robot.workspace_min),
+            f(&robot.workspace_max)
+        ))
+    } else {
+        None
+    }
 }
 
 /// The model's outputs at one pose, computed once and shown either way.

@@ -138,9 +138,9 @@ pub fn run(a: ReplayArgs) -> Result<()> {
         }
     );
     println!(
-        "ticks:      {} (first telemetry sequence {:?}, {} telemetry gaps, {} without setpoint{})",
+        "ticks:      {} (first telemetry sequence {}, {} telemetry gaps, {} without setpoint{})",
         report.ticks_run,
-        p.first_telemetry_sequence,
+        or_none(p.first_telemetry_sequence.map(|n| n.to_string())),
         p.telemetry_sequence_gaps,
         p.ticks_without_setpoint,
         if p.truncated_at_restart {
@@ -173,11 +173,16 @@ pub fn run(a: ReplayArgs) -> Result<()> {
         report.max_abs_tilt_predicted_diff
     );
     println!(
-        "feasible:   recorded {} ticks, replayed {}; min tension margin recorded {:?} N, replayed {:?} N",
+        "feasible:   recorded {} ticks, replayed {}; min tension margin recorded {}, replayed {}",
         report.feasible_recorded,
         report.feasible_replayed,
-        report.min_margin_recorded,
-        report.min_margin_replayed
+        or_none(report.min_margin_recorded.map(|m| format!("{m:.1} N"))),
+        or_none(report.min_margin_replayed.map(|m| format!("{m:.1} N")))
     );
     Ok(())
+}
+
+/// A value for people: the value, or "none" (not Rust's `Some(..)`/`None`).
+fn or_none(v: Option<String>) -> String {
+    v.unwrap_or_else(|| "none".to_string())
 }

@@ -170,8 +170,10 @@ fn once(client: &Arc<Client>, f: impl Fn(&Client) -> Result<(), cdpr_zenoh::Clie
 fn line(t: &TelemetryJson) -> String {
     let p = t.estimated_position;
     let c = t.commanded_position;
+    let v3 = |v: [f64; 3]| format!("[{:+.3} {:+.3} {:+.3}]", v[0], v[1], v[2]);
+    let measured = t.sphere_rate_measured.map_or("(no IMU)".to_string(), v3);
     format!(
-        "seq {:>8}  {:<13} cmd [{:+.3} {:+.3} {:+.3}]  est [{:+.3} {:+.3} {:+.3}]  theta_e {:5.2}°  margin {:6.1} N",
+        "seq {:>8}  {:<13} cmd [{:+.3} {:+.3} {:+.3}]  est [{:+.3} {:+.3} {:+.3}]  theta_e {:5.2}°  margin {:6.1} N  sphere rad/s des {} meas {}",
         t.sequence,
         t.safety_state,
         c[0],
@@ -181,26 +183,55 @@ fn line(t: &TelemetryJson) -> String {
         p[1],
         p[2],
         t.theta_e.to_degrees(),
-        t.tension_margin
+        t.tension_margin,
+        v3(t.sphere_rate_desired),
+        measured
     )
 }
 
-fn report(a: &TeleopArgs, t: Option<&TelemetryJson>, events: &[EventJson]) {
+/// What an event changed, for people: `mode velocity -> hold`, `safety ok -> stopping`.
+fn transition(e: &EventJson) -> String {
+    let mut parts = Vec::new();
+    if let (Some(from), Some(to)) = (&e.previous_mode, &e.mode) {
+        parts.push(format!("mode {from} -> {to}"));
+    }
+    if let (Some(from), Some(to)) = (&e.previous_safety_state, &e.safety_state) {
+        parts.push(format!("safety {from} -> {to}"));
+    }
+    parts.join(", ")
+}
+
+/// Prints events and a telemetry line. A stdout that went away (`| head -1`) is an
+/// error of kind `BrokenPipe`, for the caller to end quietly on.
+fn report(a: &TeleopArgs, t: Option<&TelemetryJson>, events: &[EventJson]) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
     for e in events {
         if a.json {
-            println!("{}", serde_json::json!({ "event": e }));
+            writeln!(out, "{}", serde_json::json!({ "event": e }))?;
         } else {
             let msg = e.message.clone().unwrap_or_default();
-            eprintln!("event: {} ({}) {msg}", e.kind, e.reason);
+            let change = transition(e);
+            let sep = if change.is_empty() || msg.is_empty() {
+                ""
+            } else {
+                "; "
+            };
+            eprintln!("event: {} ({}) {change}{sep}{msg}", e.kind, e.reason);
         }
     }
     if let Some(t) = t {
         if a.json {
-            println!("{}", serde_json::json!({ "state": t }));
+            writeln!(out, "{}", serde_json::json!({ "state": t }))?;
         } else {
-            println!("{}", line(t));
+            writeln!(out, "{}", line(t))?;
         }
     }
+    out.flush()
+}
+
+fn broken_pipe(e: &std::io::Error) -> bool {
+    e.kind() == std::io::ErrorKind::BrokenPipe
 }
 
 fn watch(a: &TeleopArgs, client: &Client, duration: f64) -> Result<()> {
@@ -219,7 +250,11 @@ fn watch(a: &TeleopArgs, client: &Client, duration: f64) -> Result<()> {
         let ev = events.drain();
         let due = last_print.elapsed() >= Duration::from_millis(200) || a.json;
         if due || !ev.is_empty() {
-            report(a, t.as_ref().filter(|_| due), &ev);
+            match report(a, t.as_ref().filter(|_| due), &ev) {
+                // Nobody reads any more (`| head -1`): done, quietly.
+                Err(e) if broken_pipe(&e) => return Ok(()),
+                r => r.context("writing to stdout")?,
+            }
             if due && t.is_some() {
                 last_print = Instant::now();
             }
@@ -247,6 +282,9 @@ fn drive(
     let end = Instant::now() + Duration::from_secs_f64(duration);
     let mut last_print = Instant::now() - Duration::from_secs(1);
     let mut latest = None;
+    // Whether stdout is still read: a closed pipe ends the printing, not the motion asked
+    // for (which stops at its end as always).
+    let mut printing = true;
     while Instant::now() < end {
         send(client)?;
         std::thread::sleep(Duration::from_millis(50));
@@ -254,17 +292,39 @@ fn drive(
             latest = Some(t);
         }
         let ev = events.drain();
+        // A refusal of our own command ends the run with an error: the robot will not do
+        // what was asked, and a script must see that in the exit status.
+        let refused = ev
+            .iter()
+            .find(|e| e.kind == "command_rejected" && e.source_id.as_deref() == Some(a.operator.as_str()))
+            .cloned();
         let due = last_print.elapsed() >= Duration::from_millis(250);
-        if due || !ev.is_empty() {
-            report(a, latest.as_ref().filter(|_| due), &ev);
+        if printing && (due || !ev.is_empty()) {
+            match report(a, latest.as_ref().filter(|_| due), &ev) {
+                Err(e) if broken_pipe(&e) => printing = false,
+                r => r.context("writing to stdout")?,
+            }
             if due {
                 last_print = Instant::now();
             }
+        }
+        if let Some(e) = refused {
+            // Hold is never refused for a motion reason; it is only courtesy here.
+            let _ = client.hold();
+            drop(guard);
+            let field = e.field.map(|f| format!(" `{f}`")).unwrap_or_default();
+            let msg = e.message.map(|m| format!(": {m}")).unwrap_or_default();
+            bail!("the robot refused the command{field} ({}){msg}", e.reason);
         }
     }
     client.hold()?;
     std::thread::sleep(Duration::from_millis(100));
     drop(guard);
-    report(a, latest.as_ref(), &events.drain());
+    if printing {
+        match report(a, latest.as_ref(), &events.drain()) {
+            Err(e) if broken_pipe(&e) => {}
+            r => r.context("writing to stdout")?,
+        }
+    }
     Ok(())
 }

@@ -40,6 +40,10 @@ pub struct UpArgs {
     /// (`plate_on_support`). Passed to the core and the simulated drive.
     #[arg(long, value_name = "X,Y,Z")]
     pub support: Option<String>,
+    /// Trajectory directory for the core (`*.toml`, named by file stem). Default: the
+    /// built-in ones (`trajectory1`-`3`, `workspace-tour`).
+    #[arg(long, value_name = "DIR")]
+    pub trajectories: Option<std::path::PathBuf>,
     /// iceoryx2 prefix (isolates parallel systems on one machine).
     #[arg(long, value_name = "PREFIX")]
     pub iceoryx_prefix: Option<String>,
@@ -85,6 +89,10 @@ impl System {
             Some(s) => vec!["--support".into(), s.clone()],
             None => vec![],
         };
+        let trajectories: Vec<String> = match &a.trajectories {
+            Some(d) => vec!["--trajectories".into(), d.display().to_string()],
+            None => vec![],
+        };
         let mut plan: Vec<(&'static str, Vec<String>)> = Vec::new();
         // The recorder first, so that it sees the core's first tick (`cdpr replay` needs
         // the whole session to reproduce it bit for bit).
@@ -106,6 +114,7 @@ impl System {
                 ]
                 .into_iter()
                 .chain(support.iter().cloned())
+                .chain(trajectories)
                 .collect(),
             ),
             (

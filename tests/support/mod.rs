@@ -39,11 +39,18 @@ pub struct Proc {
 }
 
 impl Proc {
-    /// `cdpr <args>`, stdout and stderr to a log file in `dir`.
+    /// `cdpr <args>`, stdout and stderr to a log file in `dir`, in the test's own working
+    /// directory (the package root).
     pub fn spawn(name: &str, args: &[&str], dir: &Path) -> Self {
+        Self::spawn_in(name, args, dir, Path::new(env!("CARGO_MANIFEST_DIR")))
+    }
+
+    /// [`Self::spawn`] with `cwd` as the working directory: a user's, away from the repo.
+    pub fn spawn_in(name: &str, args: &[&str], dir: &Path, cwd: &Path) -> Self {
         let log = dir.join(format!("{name}.log"));
         let f = std::fs::File::create(&log).unwrap();
         let child = Command::new(env!("CARGO_BIN_EXE_cdpr"))
+            .current_dir(cwd)
             .args(args)
             .stdin(Stdio::null())
             .stdout(f.try_clone().unwrap())

@@ -25,6 +25,8 @@ pub const DEADMAN_TIMEOUT_S: f64 = 0.25;
 pub const FIRST_PRESS_GRACE_S: f64 = 0.7;
 /// Velocity commands go out at most this often while moving, s (20 Hz).
 pub const SEND_PERIOD_S: f64 = 0.05;
+/// The header while an acquire is on its way; replaced by "control granted" when it is.
+pub const CONTROL_REQUESTED: &str = "control requested";
 /// Speed scale bounds, default and step (fractions of full scale).
 pub const SPEED_MIN: f64 = 0.1;
 pub const SPEED_MAX: f64 = 1.0;
@@ -203,7 +205,7 @@ pub fn update(state: &mut AppState, action: Action, now: f64) -> Option<Outgoing
         }
         Action::AcquireControl => {
             console_only(state, "control", now)?;
-            state.set_status("control requested", Severity::Info, now);
+            state.set_status(CONTROL_REQUESTED, Severity::Info, now);
             Some(Outgoing::Acquire)
         }
         Action::ReleaseControl => {
@@ -235,8 +237,7 @@ pub fn update(state: &mut AppState, action: Action, now: f64) -> Option<Outgoing
             let step = if action == Action::SpeedUp { 1.0 } else { -1.0 };
             let steps = (state.console.speed_scale / SPEED_STEP).round() + step;
             state.console.speed_scale = (steps * SPEED_STEP).clamp(SPEED_MIN, SPEED_MAX);
-            let pct = (state.console.speed_scale * 100.0).round();
-            state.set_status(format!("speed {pct:.0} %"), Severity::Info, now);
+            state.set_status(speed_text(state.console.speed_scale), Severity::Info, now);
             None
         }
         Action::PlayerTogglePause | Action::PlayerRate(_) | Action::PlayerSeek(_) => {
@@ -290,6 +291,16 @@ pub fn console_tick(state: &mut AppState, now: f64) -> Option<Outgoing> {
     } else {
         None
     }
+}
+
+/// The speed scale for people: the share of full scale and what that is per axis.
+pub fn speed_text(scale: f64) -> String {
+    format!(
+        "speed {:.0} % ({:.2} m/s, {:.1} rad/s per axis)",
+        scale * 100.0,
+        scale * FULL_LINEAR,
+        scale * FULL_SPHERE
+    )
 }
 
 /// The velocity the current intent commands, at the current speed scale.

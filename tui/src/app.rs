@@ -56,6 +56,9 @@ pub fn apply(state: &mut AppState, u: Update, now: f64) {
         Update::Event(e) => state.on_event(&e),
         Update::Truth(t) => state.on_truth(&t, now),
         Update::Control(c) => state.on_control(c),
+        Update::ControlRefused(why) => {
+            state.set_status(format!("control refused: {why}"), Severity::Warn, now)
+        }
         Update::Connection(up) => state.on_link(up, now),
     }
 }

@@ -192,7 +192,10 @@ impl CommandSink for ZenohSink {
                                 me,
                             }));
                         }
-                        Err(e) => tracing::warn!(error = %e, "acquiring control failed"),
+                        Err(e) => {
+                            tracing::warn!(error = %e, "acquiring control failed");
+                            let _ = tx.send(Update::ControlRefused(e.to_string()));
+                        }
                     }
                 });
                 Ok(())

@@ -23,6 +23,8 @@ pub enum Update {
     /// The simulated drive's ground truth (local iceoryx2 source, simulated robot only).
     Truth(Truth),
     Control(ControlInfo),
+    /// A control request was refused (or could not be made): why, for the header.
+    ControlRefused(String),
     /// The source's link went up (`true`) or down.
     Connection(bool),
 }

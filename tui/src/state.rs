@@ -380,7 +380,15 @@ impl AppState {
     /// says who holds control. Losing control drops any motion intent.
     pub fn on_control(&mut self, c: ControlInfo) {
         self.control_reported = true;
+        let granted = c.me.is_some() && c.holder == c.me;
+        let requested = self
+            .status
+            .as_ref()
+            .is_some_and(|s| s.text == crate::action::CONTROL_REQUESTED);
         self.set_holder(c.holder, c.me);
+        if requested && granted {
+            self.set_status("control granted", Severity::Info, self.now);
+        }
         self.dirty = true;
     }
 

@@ -259,3 +259,39 @@ fn the_loop_step_sends_what_update_and_tick_produce() {
     step(&mut m, &mut src, &mut NullSink, &[ch(' ')], 0.0, &mut buf);
     assert!(m.status.unwrap().text.contains("E-STOP NOT sent"));
 }
+
+/// The header follows the request: "control requested", then "control granted" when the
+/// grant arrives (it used to keep saying "requested"), or why it was refused.
+#[test]
+fn the_header_says_when_control_is_granted_or_refused() {
+    let mut s = AppState::new(&cdpr_model::Robot::default_robot(), Mode::Console);
+    s.on_control(ControlInfo {
+        holder: None,
+        me: Some("me".into()),
+    });
+    assert_eq!(press(&mut s, ch('c'), 0.0), Some(Outgoing::Acquire));
+    assert_eq!(s.status.as_ref().unwrap().text, "control requested");
+    cdpr_tui::app::apply(
+        &mut s,
+        Update::Control(ControlInfo {
+            holder: Some("me".into()),
+            me: Some("me".into()),
+        }),
+        0.1,
+    );
+    assert_eq!(s.status.as_ref().unwrap().text, "control granted");
+    cdpr_tui::app::apply(&mut s, Update::ControlRefused("held by bob".into()), 0.2);
+    assert_eq!(s.status.as_ref().unwrap().text, "control refused: held by bob");
+}
+
+/// The speed scale says what it is in physical units, in the header and the footer.
+#[test]
+fn the_speed_scale_is_given_in_units() {
+    let mut s = console();
+    update(&mut s, Action::SpeedUp, 0.0);
+    let text = &s.status.as_ref().unwrap().text;
+    assert_eq!(text, "speed 40 % (0.20 m/s, 1.2 rad/s per axis)");
+    let screen = cdpr_tui::render_to_buffer(&s, 200, 48);
+    let all: String = screen.content().iter().map(|c| c.symbol()).collect();
+    assert!(all.contains("speed 40% = 0.20 m/s"), "{all}");
+}

@@ -251,3 +251,24 @@ fn the_sphere_panel_shows_the_true_rate_beside_the_measured_one_when_there_is_tr
     s.on_telemetry(&t, s.now + 10.0);
     assert!(s.fresh_truth(s.now).is_none());
 }
+
+/// An event line says when (the sender's clock) and how bad, in words as well as colour.
+#[test]
+fn events_show_their_time_and_severity() {
+    let mut s = live_state(Mode::Monitor);
+    s.on_event(&Event::new(
+        EventKind::EstopLatched,
+        Reason::Estop,
+        7,
+        12_345_000_000,
+    ));
+    s.on_event(&Event::new(
+        EventKind::ModeChanged,
+        Reason::OperatorRequest,
+        8,
+        13_000_000_000,
+    ));
+    let t = text(&render_to_buffer(&s, 160, 48));
+    assert!(t.contains("12.345s ALARM #7"), "{t}");
+    assert!(t.contains("13.000s info  #8"), "{t}");
+}

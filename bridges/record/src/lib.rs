@@ -27,6 +27,7 @@ pub mod reader;
 pub mod record;
 pub mod remote;
 pub mod replay;
+pub mod staging;
 pub mod topics;
 pub mod writer;
 pub mod zplay;
@@ -39,8 +40,10 @@ pub use writer::{RecorderStats, SessionInfo, SessionWriter, StreamStats, WriterO
 /// Any failure of this crate.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
+    /// The path and the OS error, said once: the error is in the message, so it is not
+    /// also a `source` (which `{:#}` would print a second time).
     #[error("{0}: {1}")]
-    Io(String, #[source] std::io::Error),
+    Io(String, std::io::Error),
     #[error("mcap: {0}")]
     Mcap(#[from] mcap::McapError),
     #[error(transparent)]

@@ -1,4 +1,5 @@
 //! [`SessionWriter`]: samples into an MCAP file (chunked, zstd), with per-channel statistics.
+//! The file is a complete MCAP file at every instant ([`crate::staging`]).
 
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
@@ -11,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::foxglove;
 use crate::ports::Sample;
+use crate::staging::{Committer, Staging};
 use crate::topics::{self, MESSAGE_ENCODING, SCHEMA_ENCODING};
 
 /// One channel (and one sequence tracker) per stream.
@@ -143,7 +145,8 @@ impl RecorderStats {
 
 /// An MCAP writer for one session.
 pub struct SessionWriter<W: Write + Seek> {
-    mcap: Writer<W>,
+    mcap: Writer<Staging>,
+    file: Committer<W>,
     channels: [u16; N_STREAMS],
     tf_channel: u16,
     scene_channel: u16,
@@ -166,13 +169,16 @@ fn index(s: Stream) -> usize {
 impl<W: Write + Seek> SessionWriter<W> {
     /// Starts the file: schemas and channels, the `cdpr` metadata, the config attachment.
     pub fn new(w: W, session: &SessionInfo, robot: &Robot, options: WriterOptions) -> mcap::McapResult<Self> {
+        let (file, staging) = Committer::new(w);
         let mut mcap = WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(options.zstd_level)
             .chunk_size(Some(options.chunk_size))
             .profile("")
             .library(format!("cdpr-record {}", env!("CARGO_PKG_VERSION")))
-            .create(w)?;
+            // Each chunk built in memory and written whole (see `crate::staging`).
+            .disable_seeking(true)
+            .create(staging)?;
         let mut channels = [0u16; N_STREAMS];
         let mut meta = BTreeMap::new();
         meta.insert("robot".to_string(), session.robot.clone());
@@ -232,8 +238,9 @@ impl<W: Write + Seek> SessionWriter<W> {
         // Header, channels, metadata and attachment reach the disk now: a recorder killed
         // before its first chunk still leaves a readable file.
         mcap.flush()?;
-        Ok(Self {
+        let mut w = Self {
             mcap,
+            file,
             channels,
             tf_channel,
             scene_channel,
@@ -244,7 +251,9 @@ impl<W: Write + Seek> SessionWriter<W> {
             last_foxglove_ns: None,
             last_feedback: None,
             seq: 0,
-        })
+        };
+        w.file.commit(false)?;
+        Ok(w)
     }
 
     /// Writes one sample received at wall-clock `log_ns`.
@@ -297,6 +306,8 @@ impl<W: Write + Seek> SessionWriter<W> {
             }
             _ => {}
         }
+        // A chunk that just filled up goes to the file now.
+        self.file.commit(false)?;
         Ok(())
     }
 
@@ -337,14 +348,16 @@ impl<W: Write + Seek> SessionWriter<W> {
             name: name.to_string(),
             metadata,
         })?;
-        self.mcap.flush()
+        self.mcap.flush()?;
+        Ok(self.file.commit(false)?)
     }
 
     /// Closes the current chunk and flushes it to the file (a killed recorder loses at
     /// most what came after).
     pub fn flush(&mut self) -> mcap::McapResult<()> {
         self.stats.timed_flushes += 1;
-        self.mcap.flush()
+        self.mcap.flush()?;
+        Ok(self.file.commit(false)?)
     }
 
     /// The statistics so far.
@@ -370,6 +383,7 @@ impl<W: Write + Seek> SessionWriter<W> {
             metadata: md,
         })?;
         self.mcap.finish()?;
-        Ok((self.stats, self.mcap.into_inner()))
+        self.file.commit(true)?;
+        Ok((self.stats, self.file.into_inner()))
     }
 }

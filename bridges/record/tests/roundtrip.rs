@@ -186,3 +186,64 @@ proptest! {
         prop_assert_eq!(tr.push(b"", s), (0, true));
     }
 }
+
+/// A file that checks, each time the recorder flushes it, that what it holds is a whole
+/// MCAP file (end magic and all: `MessageStream` refuses anything less), and keeps the
+/// number of messages it reads then.
+#[derive(Default)]
+struct CheckedFile {
+    file: std::io::Cursor<Vec<u8>>,
+    messages_at_flush: Vec<usize>,
+}
+
+impl std::io::Write for CheckedFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.file.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        let bytes = self.file.get_ref();
+        let n = mcap::MessageStream::new(bytes)
+            .and_then(|s| s.collect::<Result<Vec<_>, _>>())
+            .unwrap_or_else(|e| panic!("not a whole MCAP file at {} bytes: {e}", bytes.len()))
+            .len();
+        self.messages_at_flush.push(n);
+        Ok(())
+    }
+}
+
+impl std::io::Seek for CheckedFile {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.file.seek(to)
+    }
+}
+
+/// At every point the recorder writes, the file is a complete MCAP file that any reader
+/// opens: a SIGKILL leaves the last whole chunk readable, not a chunk without its length.
+#[test]
+fn the_file_is_a_whole_mcap_file_whenever_the_recorder_has_written() {
+    let robot = Robot::default_robot();
+    let opts = WriterOptions {
+        chunk_size: 16 << 10,
+        foxglove_hz: 0.0,
+        ..WriterOptions::default()
+    };
+    let mut w = SessionWriter::new(CheckedFile::default(), &session(), &robot, opts).unwrap();
+    for i in 0..3000u32 {
+        let t = Telemetry {
+            timestamp_ns: u64::from(i) * 1_000_000,
+            sequence: i,
+            ..Telemetry::default()
+        };
+        w.write(10_000 + u64::from(i) * 1_000_000, &Sample::Telemetry(t))
+            .unwrap();
+        if i == 1500 {
+            w.flush().unwrap();
+        }
+    }
+    let (_, f) = w.finish().unwrap();
+    let m = &f.messages_at_flush;
+    assert!(m.len() > 10, "chunks filled up and were written: {m:?}");
+    assert_eq!(m[0], 0, "before the first chunk: header, metadata, attachment");
+    assert!(m.windows(2).all(|w| w[0] <= w[1]), "{m:?}");
+    assert_eq!(*m.last().unwrap(), 3000, "the finished file has every message");
+}

@@ -7,7 +7,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
 use super::{panel, severity_style, RenderInto};
-use crate::state::AppState;
+use crate::state::{AppState, Severity};
 
 pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
     let block = panel(format!(" Events ({}) ", state.events.len()));
@@ -23,11 +23,28 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
         .rev()
         .take(inner.height as usize)
         .map(|e| {
+            let dim = Style::new().fg(Color::DarkGray);
             Line::from(vec![
-                Span::styled(format!("#{:<5} ", e.sequence), Style::new().fg(Color::DarkGray)),
+                // The sender's clock (the core's since its start), s: events of one sender
+                // are in order of it.
+                Span::styled(format!("{:>9.3}s ", e.timestamp_ns as f64 * 1e-9), dim),
+                Span::styled(
+                    format!("{:<5} ", severity_tag(e.severity)),
+                    severity_style(e.severity),
+                ),
+                Span::styled(format!("#{:<5} ", e.sequence), dim),
                 Span::styled(e.text.clone(), severity_style(e.severity)),
             ])
         })
         .collect();
     Paragraph::new(lines).render_into(inner, buf);
+}
+
+/// The severity in words, so it reads without colour too (a log, a screenshot, `NO_COLOR`).
+fn severity_tag(s: Severity) -> &'static str {
+    match s {
+        Severity::Info => "info",
+        Severity::Warn => "WARN",
+        Severity::Alarm => "ALARM",
+    }
 }

@@ -145,8 +145,9 @@ fn footer_line(state: &AppState) -> Paragraph<'static> {
         Mode::Monitor => "q quit  ? help  space e-stop".to_string(),
         Mode::Console => format!(
             "q quit  ? help  space E-STOP  r reset  c control  wasd PgUp/PgDn move  ijkl uo sphere  \
-             x stop  +/- speed {:.0}%",
-            state.console.speed_scale * 100.0
+             x stop  +/- speed {:.0}% = {:.2} m/s",
+            state.console.speed_scale * 100.0,
+            state.console.speed_scale * crate::action::FULL_LINEAR
         ),
         Mode::Player => format!(
             "q quit  ? help  space pause  <-/-> seek  up/down rate x{}",

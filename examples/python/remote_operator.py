@@ -8,7 +8,7 @@ telemetry it saw. Control is bound to this Zenoh session: the reply to `acquire`
 token's text); without it the bridge refuses them (reason `not_the_holder_session`).
 Run it against `cdpr up --headless` (or `cdpr bridge` on a robot):
 
-    python3 examples/python/operator.py --endpoint tcp/127.0.0.1:7447
+    python3 examples/python/remote_operator.py --endpoint tcp/127.0.0.1:7447
 
 Exit status 0 means the plate moved the way it was told; anything else is a failure with a
 message, so CI can run this as a test. Key expressions and payloads: docs/remote-api.md and
