@@ -143,6 +143,12 @@ fn a_recorded_session_has_every_stream_exports_plays_back_and_replays_bit_for_bi
     let text = ok(&["info", file.to_str().unwrap()]);
     assert!(text.contains("read by:   summary"), "{text}");
     assert!(text.contains(&format!("/cdpr/{ROBOT}/telemetry")), "{text}");
+    // Start and end as calendar times, for people (the recorder logs wall-clock time).
+    let time = text.lines().find(|l| l.starts_with("time:")).unwrap_or_default();
+    assert!(
+        time.contains(" UTC .. ") && time.ends_with(" UTC") && time.contains("-"),
+        "{text}"
+    );
 
     // export: one CSV per channel, with headers.
     let csv = dir.join("csv");
@@ -276,6 +282,20 @@ fn a_killed_recorder_leaves_a_file_info_reads_by_linear_scan() {
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
+    // Starting past the end is an error, not a silent success that plays nothing.
+    let past = cdpr(&[
+        "play",
+        file.to_str().unwrap(),
+        "--start-offset",
+        "100000",
+        "--iceoryx-prefix",
+        &ice2.global.prefix.to_string(),
+    ]);
+    let past_err = String::from_utf8_lossy(&past.stderr);
+    assert!(
+        !past.status.success() && past_err.contains("past the end of the recording"),
+        "{past_err}"
+    );
     let played: u64 = err
         .split("published ")
         .nth(1)

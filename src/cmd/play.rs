@@ -127,6 +127,17 @@ pub fn run(a: PlayArgs) -> Result<()> {
         Some((f, l)) => l.saturating_sub(f) as f64 * 1e-9,
         None => 0.0,
     };
+    anyhow::ensure!(
+        a.start_offset.is_finite() && a.start_offset >= 0.0,
+        "--start-offset {} must be a number of seconds >= 0",
+        a.start_offset
+    );
+    // Starting past the end would publish nothing and look like success.
+    anyhow::ensure!(
+        a.start_offset == 0.0 || a.start_offset < span,
+        "--start-offset {} s is past the end of the recording ({span:.1} s long): nothing to play",
+        a.start_offset
+    );
     eprintln!(
         "cdpr play: {} ({span:.1} s) as {robot} onto {} at rate {}{}{}",
         a.file.display(),

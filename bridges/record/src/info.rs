@@ -320,6 +320,30 @@ pub fn scan(rec: &crate::reader::Recording) -> Result<FileInfo, RecordError> {
 }
 
 /// A human summary of `i`.
+/// A wall-clock time (ns since the Unix epoch, as the recorder logs) for people:
+/// `2025-12-22 04:21:03.123 UTC` (no time-zone database: UTC is what every reader shares).
+pub fn utc(ns: u64) -> String {
+    let secs = ns / 1_000_000_000;
+    let ms = (ns % 1_000_000_000) / 1_000_000;
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm, proleptic Gregorian).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1_460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}.{ms:03} UTC",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
 pub fn render(i: &FileInfo) -> String {
     use std::fmt::Write;
     let mut s = String::new();
@@ -357,6 +381,9 @@ pub fn render(i: &FileInfo) -> String {
         );
         let _ = writeln!(s, "           telemetry: {}", g("telemetry"));
     }
+    if let (Some(a), Some(b)) = (i.start_ns, i.end_ns) {
+        let _ = writeln!(s, "time:      {} .. {}", utc(a), utc(b));
+    }
     let _ = writeln!(
         s,
         "duration:  {:.3} s, {} messages, {} chunks, attachments: {}",
@@ -387,4 +414,17 @@ pub fn render(i: &FileInfo) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::utc;
+
+    /// Against Python's `datetime.fromtimestamp(ns / 1e9, timezone.utc)` (truncated to ms).
+    #[test]
+    fn utc_times_read_as_calendar_dates() {
+        assert_eq!(utc(0), "1970-01-01 00:00:00.000 UTC");
+        assert_eq!(utc(1_766_377_263_123_456_789), "2025-12-22 04:21:03.123 UTC");
+        assert_eq!(utc(951_782_400_000_000_000), "2000-02-29 00:00:00.000 UTC");
+    }
 }
