@@ -169,6 +169,17 @@ mod tests {
         events: Mutex<Vec<Announcement>>,
     }
 
+    impl Recorder {
+        fn sequences(&self) -> Vec<u32> {
+            self.events
+                .lock()
+                .unwrap()
+                .iter()
+                .map(|a| a.event.sequence)
+                .collect()
+        }
+    }
+
     impl Sink for Recorder {
         fn telemetry(&self, sample: &Telemetry, truth: Option<&Truth>) {
             self.telemetry
@@ -225,14 +236,11 @@ mod tests {
                 *r.telemetry.lock().unwrap(),
                 [(0, true), (10, false), (20, false)]
             );
-            let seqs: Vec<_> = r
-                .events
-                .lock()
-                .unwrap()
-                .iter()
-                .map(|a| a.event.sequence)
-                .collect();
-            assert_eq!(seqs, [1, 41, 2], "the bridge numbers its own events only");
+            assert_eq!(
+                r.sequences(),
+                [1, 41, 2],
+                "the bridge numbers its own events only"
+            );
             assert_eq!(r.events.lock().unwrap()[0].event.timestamp_ns, 7);
         }
         let mut c = BridgeCounters::default();
@@ -260,13 +268,6 @@ mod tests {
         for t in threads {
             t.join().unwrap();
         }
-        let seqs: Vec<u32> = rec
-            .events
-            .lock()
-            .unwrap()
-            .iter()
-            .map(|a| a.event.sequence)
-            .collect();
-        assert_eq!(seqs, (1..=8000).collect::<Vec<u32>>());
+        assert_eq!(rec.sequences(), (1..=8000).collect::<Vec<u32>>());
     }
 }
