@@ -103,13 +103,12 @@ impl ProcessArgs {
 
 /// A support must hold the plate inside the workspace box, where the robot's cables reach.
 fn check_support(robot: &Robot, p: Vector3) -> Result<Vector3> {
-    let (lo, hi) = (robot.workspace_min, robot.workspace_max);
     anyhow::ensure!(
-        (0..3).all(|i| lo[i] <= p[i] && p[i] <= hi[i]),
+        robot.in_workspace_box(&p),
         "--support {:?} is outside the workspace box {:?}..{:?}",
         <[f64; 3]>::from(p),
-        <[f64; 3]>::from(lo),
-        <[f64; 3]>::from(hi)
+        <[f64; 3]>::from(robot.workspace_min),
+        <[f64; 3]>::from(robot.workspace_max)
     );
     robot
         .cables(&cdpr_model::Pose::at(p))

@@ -84,16 +84,15 @@ pub fn outside(robot: &Robot, p: &Vector3) -> Option<String> {
         .a
         .iter()
         .fold(Vector3::repeat(f64::NEG_INFINITY), |m, a| m.sup(a));
-    let inside = |lo: &Vector3, hi: &Vector3| (0..3).all(|i| lo[i] <= p[i] && p[i] <= hi[i]);
     let f = |v: &Vector3| format!("[{:.3}, {:.3}, {:.3}]", v.x, v.y, v.z);
-    if !inside(&lo, &hi) {
+    if !(0..3).all(|i| lo[i] <= p[i] && p[i] <= hi[i]) {
         Some(format!(
             "position {} is outside the frame (exit points span {} .. {} m)",
             f(p),
             f(&lo),
             f(&hi)
         ))
-    } else if !inside(&robot.workspace_min, &robot.workspace_max) {
+    } else if !robot.in_workspace_box(p) {
         Some(format!(
             "position {} is outside the workspace box {} .. {} m of the config",
             f(p),

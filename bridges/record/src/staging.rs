@@ -36,7 +36,8 @@ pub const PROVISIONAL_END: [u8; 50] = {
 
 /// The MCAP writer's output: bytes in memory until the next commit. Seeking is refused but
 /// for asking the position, which is all a non-seeking MCAP writer does.
-#[derive(Debug, Clone)]
+/// Not `Clone`: a copy would count its own position.
+#[derive(Debug)]
 pub struct Staging {
     bytes: Arc<Mutex<Vec<u8>>>,
     position: u64,

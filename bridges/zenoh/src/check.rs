@@ -46,7 +46,7 @@ pub fn check_pose(
     req: &PoseCheckRequest,
 ) -> PoseCheckReply {
     let p = Vector3::from(req.position);
-    let inside_bounds = (0..3).all(|i| robot.workspace_min[i] <= p[i] && p[i] <= robot.workspace_max[i]);
+    let inside_bounds = robot.in_workspace_box(&p);
     let r = req
         .orientation
         .map(|q| cdpr_model::geometry::rotation::matrix_of(&q))

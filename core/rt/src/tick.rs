@@ -450,8 +450,7 @@ impl CoreTick {
     /// Capacity margin (plate mode, `R = I`) at `p`, `None` outside the box or the
     /// static workspace.
     fn margin_at(&mut self, p: &Vector3) -> Option<f64> {
-        let (lo, hi) = (&self.robot.workspace_min, &self.robot.workspace_max);
-        if (0..3).any(|i| !(lo[i] <= p[i] && p[i] <= hi[i])) {
+        if !self.robot.in_workspace_box(p) {
             return None;
         }
         let ev = self.robot.eval(&Pose::at(*p), &Vector3::zeros()).ok()?;

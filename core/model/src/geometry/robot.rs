@@ -91,6 +91,13 @@ pub fn parse_anchor_name(name: &str) -> Option<usize> {
 }
 
 impl Robot {
+    /// Whether `p` (F0, m) lies in the workspace box `workspace_min ..= workspace_max`
+    /// (a NaN coordinate is outside).
+    pub fn in_workspace_box(&self, p: &Vector3) -> bool {
+        let (lo, hi) = (&self.workspace_min, &self.workspace_max);
+        (0..3).all(|i| lo[i] <= p[i] && p[i] <= hi[i])
+    }
+
     /// Parses and validates TOML text. `origin` (a path, usually) prefixes every message.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
         Self::from_config(&RobotConfig::from_toml_str(text, origin)?, origin)
