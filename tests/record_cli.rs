@@ -1,14 +1,15 @@
 //! `cdpr record`, `info`, `export`, `play` and `replay` against real `cdpr core` and
 //! `cdpr sim` processes on isolated iceoryx2 prefixes. Bounded waits, no timing asserts.
 
+mod record_support;
 mod support;
 
 use cdpr_rt::ipc::{node, ClientPorts};
 use cdpr_rt::msgs::{OperatorCommand, ServiceNames, Telemetry};
 use cdpr_testing::isolated_config;
+use record_support::python_reads;
 use serde_json::Value;
 use std::path::Path;
-use std::process::Command;
 use std::time::{Duration, Instant};
 use support::{cdpr, channel, lifting_loops, ok, temp_dir, wait_for, Proc};
 
@@ -69,36 +70,6 @@ fn session(tag: &str, file: &Path, dir: &Path, drive: Duration) -> (Vec<Proc>, c
     (vec![rec, sim, core], ice)
 }
 
-fn python_has_mcap() -> bool {
-    Command::new("python3")
-        .args(["-c", "import mcap"])
-        .output()
-        .is_ok_and(|o| o.status.success())
-}
-
-/// The reference Python reader (`tests/mcap_read.py`: both of its readers, every message
-/// decoded and checked against its schema) reads `file`; skipped without `mcap` unless
-/// `CDPR_REQUIRE_PYTHON` is set (CI). Returns its output.
-fn python_reads(file: &Path) -> String {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mcap_read.py");
-    if python_has_mcap() {
-        let o = Command::new("python3").arg(&script).arg(file).output().unwrap();
-        let out = String::from_utf8_lossy(&o.stdout).into_owned();
-        assert!(
-            o.status.success(),
-            "mcap_read.py:\n{out}\n{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        eprintln!("{out}");
-        out
-    } else if std::env::var_os("CDPR_REQUIRE_PYTHON").is_some() {
-        panic!("CDPR_REQUIRE_PYTHON is set but `python3 -c 'import mcap'` fails");
-    } else {
-        eprintln!("skipping tests/mcap_read.py: python3 cannot import mcap (pip install mcap)");
-        String::new()
-    }
-}
-
 #[test]
 fn a_recorded_session_has_every_stream_exports_plays_back_and_replays_bit_for_bit() {
     let dir = temp_dir("rec-main");
@@ -133,7 +104,20 @@ fn a_recorded_session_has_every_stream_exports_plays_back_and_replays_bit_for_bi
         .iter()
         .any(|a| a == "robot.toml"));
     assert_eq!(info["metadata"]["cdpr"]["robot"], ROBOT);
-    assert!(channel_of(&info, "scene")["count"].as_u64().unwrap() > 0);
+    // The Foxglove view, as the live bridge serves it: the SDK's schemas, protobuf.
+    for (s, schema) in [
+        ("tf", "foxglove.FrameTransform"),
+        ("scene", "foxglove.SceneUpdate"),
+        ("log", "foxglove.Log"),
+    ] {
+        let c = channel_of(&info, s);
+        assert!(c["count"].as_u64().unwrap() > 0, "{s}: {c}");
+        assert_eq!(
+            (c["schema"].as_str(), c["message_encoding"].as_str()),
+            (Some(schema), Some("protobuf")),
+            "{c}"
+        );
+    }
     // The forced scan agrees on the counts.
     let scan: Value =
         serde_json::from_str(&ok(&["info", file.to_str().unwrap(), "--json", "--scan"])).unwrap();
@@ -315,7 +299,7 @@ fn bad_play_and_record_option_combinations_are_refused() {
         "record",
         "--remote",
         "--topics",
-        "setpoint,feedback",
+        "setpoint|feedback",
         "--out",
         "/dev/null",
     ]);

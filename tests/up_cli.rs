@@ -103,6 +103,17 @@ fn up_headless_serves_remote_clients_and_stops_on_sigint() {
             .output()
             .unwrap()
     };
+    // ... and the robot says which ones it has, with their durations.
+    let o = teleop(&["trajectories"]);
+    let list = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for name in ["trajectory1", "trajectory2", "trajectory3", "workspace-tour"] {
+        let line = list
+            .lines()
+            .find(|l| l.starts_with(name))
+            .unwrap_or_else(|| panic!("{name} not listed:\n{list}"));
+        assert!(line.trim_end().ends_with(" s"), "{line}");
+    }
     let o = teleop(&["trajectory", "trajectory2", "--for", "2"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let o = teleop(&["trajectory", "no_such", "--for", "30"]);

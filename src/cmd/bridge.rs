@@ -5,7 +5,7 @@ use crate::cmd::core::PREFIX_ENV;
 use anyhow::{Context, Result};
 use cdpr_rt::msgs::ServiceNames;
 use cdpr_zenoh::arbiter::LeaseLimits;
-use cdpr_zenoh::{BridgeOptions, Role};
+use cdpr_zenoh::{BridgeOptions, FrontEnds, Role, Served};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
@@ -30,6 +30,16 @@ pub struct BridgeArgs {
     /// iceoryx2 prefix (isolates parallel systems; default: $CDPR_ICEORYX_PREFIX or iceoryx2's).
     #[arg(long, value_name = "PREFIX")]
     pub iceoryx_prefix: Option<String>,
+    /// The trajectory directory the core was given (`config` lists its trajectories, and
+    /// `cdpr teleop trajectories` shows them). Default: the built-in ones.
+    #[arg(long, value_name = "DIR")]
+    pub trajectories: Option<std::path::PathBuf>,
+    /// Also serve the robot live to the Foxglove app (WebSocket, Foxglove's schemas):
+    /// the 3-D scene, transforms, events and telemetry for plots. Bare `--foxglove` binds
+    /// 127.0.0.1:8765 (this machine only); another ADDR:PORT serves beyond it,
+    /// unauthenticated: read docs/security.md first. Port 0 takes any free port.
+    #[arg(long, value_name = "ADDR:PORT", num_args = 0..=1, default_missing_value = cdpr_foxglove::DEFAULT_ADDR)]
+    pub foxglove: Option<String>,
 }
 
 impl BridgeArgs {
@@ -79,8 +89,40 @@ pub fn run(a: BridgeArgs) -> Result<()> {
         a.zenoh.listen.join(",")
     };
     eprintln!("cdpr bridge: robot `{name}` on Zenoh (listen: {listen}); keys under cdpr/{name}/");
+    let mut front_ends = FrontEnds::zenoh(zenoh);
+    let live = match &a.foxglove {
+        Some(addr) => {
+            let addr = cdpr_foxglove::live::parse_addr(addr).context("--foxglove")?;
+            let live = Arc::new(cdpr_foxglove::LiveView::start(&robot, &name, addr)?);
+            eprintln!(
+                "cdpr bridge: Foxglove live view on ws://{} (Foxglove app: Open connection → Foxglove WebSocket)",
+                live.addr()
+            );
+            front_ends.sinks.push(live.clone());
+            Some(live)
+        }
+        None => None,
+    };
     let stop = Arc::new(AtomicBool::new(false));
-    let counters = cdpr_zenoh::run_bridge(&robot, &toml, &names, &ice, zenoh, options, stop)?;
+    let trajectories = crate::cmd::core::trajectories_from(a.trajectories.as_deref())?
+        .iter()
+        .map(|(name, t)| cdpr_json::TrajectoryInfo {
+            name: name.clone(),
+            duration_s: t.duration(),
+        })
+        .collect();
+    let served = Served {
+        robot: &robot,
+        toml: &toml,
+        trajectories,
+    };
+    let counters = cdpr_zenoh::run_bridge(served, &names, &ice, front_ends, options, stop)?;
+    if let Some(live) = live.filter(|l| l.dropped() > 0) {
+        eprintln!(
+            "cdpr bridge: the Foxglove view fell behind and dropped {} items",
+            live.dropped()
+        );
+    }
     eprintln!(
         "cdpr bridge: stopped; {} commands forwarded, {} rejected, {} coalesced, {} invalid payloads",
         counters.commands_forwarded,

@@ -67,6 +67,43 @@ pub struct PlayArgs {
 #[derive(Debug)]
 pub struct PlayerSink(pub mpsc::Sender<Control>);
 
+/// The played telemetry, plus the player's report of itself five times a second (position,
+/// duration, paused, rate) for the UI's player line and header.
+struct WithPlayerStatus {
+    ice: cdpr_tui::IceoryxSource,
+    control: mpsc::Sender<Control>,
+    reply_tx: mpsc::Sender<cdpr_record::play::PlayerState>,
+    replies: mpsc::Receiver<cdpr_record::play::PlayerState>,
+    next: std::time::Instant,
+}
+
+impl cdpr_tui::DataSource for WithPlayerStatus {
+    fn poll(&mut self, out: &mut Vec<cdpr_tui::Update>) -> Result<(), SourceError> {
+        self.ice.poll(out)?;
+        while let Ok(s) = self.replies.try_recv() {
+            out.push(cdpr_tui::Update::Player(cdpr_tui::PlayerStatus {
+                position_s: s.position_s,
+                duration_s: s.duration_s,
+                rate: s.rate,
+                paused: s.paused,
+            }));
+        }
+        let now = std::time::Instant::now();
+        if now >= self.next {
+            self.next = now + std::time::Duration::from_millis(200);
+            let _ = self.control.send(Control {
+                command: PlayerCommand::Status,
+                reply: Some(self.reply_tx.clone()),
+            });
+        }
+        Ok(())
+    }
+
+    fn describe(&self) -> String {
+        self.ice.describe()
+    }
+}
+
 impl CommandSink for PlayerSink {
     fn send(&mut self, o: &Outgoing) -> Result<(), SourceError> {
         let c = match o {
@@ -298,8 +335,15 @@ fn run_with_tui(
             Err(_) => anyhow::bail!("the player thread ended before opening its ports"),
         }
         let ui = (|| -> Result<()> {
-            let mut source =
-                cdpr_tui::IceoryxSource::open_with_config(names, ipc, prefix.unwrap_or("default"))?;
+            let (reply_tx, replies) = mpsc::channel();
+            // Holds a sender too: it drops with the UI, so quitting still stops the player.
+            let mut source = WithPlayerStatus {
+                ice: cdpr_tui::IceoryxSource::open_with_config(names, ipc, prefix.unwrap_or("default"))?,
+                control: tx.clone(),
+                reply_tx,
+                replies,
+                next: std::time::Instant::now(),
+            };
             let mut state = cdpr_tui::AppState::new(model, cdpr_tui::Mode::Player);
             state.player.paused = paused;
             state.player.rate = if rate > 0.0 {

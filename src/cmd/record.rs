@@ -5,13 +5,20 @@
 //! statistics as JSON on stdout).
 //!
 //! `--remote [EP]` records from a robot's bridge over Zenoh instead (see
-//! `cdpr_record::remote` for what is and is not available there).
+//! `cdpr_record::remote` for what is and is not available there; the telemetry's
+//! decimation by the bridge is reported apart from real drops, `cdpr_record::decimation`).
+//!
+//! `--topics`/`--exclude` select topics by regex (`cdpr_record::topics::select_topics`);
+//! `--split-size`/`--split-duration` write numbered parts (`cdpr_record::split`), locally
+//! and remotely alike.
 
 use crate::args::{ConfigArg, ZenohArgs};
 use anyhow::{Context, Result};
 use cdpr_msgs::{ServiceNames, Stream};
 use cdpr_record::remote::{record_remote, RemoteOptions};
-use cdpr_record::{record, RecordOptions, SessionInfo, WriterOptions};
+use cdpr_record::split::{parse_split_duration, parse_split_size};
+use cdpr_record::topics::{select_topics, TopicSelection};
+use cdpr_record::{record, RecordOptions, SessionInfo, SplitPolicy, WriterOptions};
 use cdpr_rt::msgs as cdpr_msgs;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -36,14 +43,27 @@ pub struct RecordArgs {
     /// Stop after this many seconds (default: until SIGINT/SIGTERM).
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
-    /// Streams to record, comma-separated: command,setpoint,feedback,telemetry,event,truth
-    /// (`truth`: a simulated drive's ground truth; a real drive publishes none).
-    #[arg(
-        long,
-        value_name = "LIST",
-        default_value = "command,setpoint,feedback,telemetry,event,truth"
-    )]
-    pub topics: String,
+    /// Record only the topics matching REGEX (repeatable: any of them; default: every
+    /// topic). Searched anywhere in the name, so `telemetry|event` works; anchor with ^…$.
+    /// The topics: /cdpr/<robot>/{command,setpoint,feedback,telemetry,event,truth} (`truth`:
+    /// a simulated drive's ground truth; a real drive publishes none) and the Foxglove
+    /// /cdpr/<robot>/tf and /cdpr/<robot>/scene (made from telemetry; both or neither). A
+    /// regex matching no topic is an error.
+    #[arg(long, value_name = "REGEX")]
+    pub topics: Vec<String>,
+    /// Leave out the topics matching REGEX (repeatable; wins over --topics).
+    #[arg(long, value_name = "REGEX")]
+    pub exclude: Vec<String>,
+    /// Split the recording into parts of about SIZE: bytes, or with K, M, G, T (powers of
+    /// 1024; KB, MB, GB, TB: of 1000), at least 64K. A part ends at the first chunk at or past
+    /// SIZE. Parts are named after --out like rosbag2's: `rec.mcap` → rec_0.mcap, rec_1.mcap,
+    /// …, each a complete MCAP file (schemas, config, its own summary).
+    #[arg(long, value_name = "SIZE", value_parser = size_arg, allow_hyphen_values = true)]
+    pub split_size: Option<u64>,
+    /// Split the recording into parts of S seconds of log time (part k: [start + k·S,
+    /// start + (k+1)·S)), named like --split-size's; with both, whichever comes first.
+    #[arg(long, value_name = "S", value_parser = duration_arg, allow_hyphen_values = true)]
+    pub split_duration: Option<Duration>,
     /// Rate of the Foxglove frames and cable scene (Hz; 0: none).
     #[arg(long, value_name = "HZ", default_value_t = 50.0)]
     pub foxglove_hz: f64,
@@ -62,13 +82,23 @@ pub struct RecordArgs {
     pub json: bool,
     /// Record from a robot's bridge over Zenoh instead of iceoryx2, from ENDPOINT (default
     /// tcp/127.0.0.1:7447), or as `--zenoh-config` / `-e` say. Telemetry is the bridge's
-    /// decimated `state`; setpoints and feedback are not available remotely.
+    /// decimated `state` (its decimation is reported apart from real drops, with the
+    /// bridge's published count); setpoints and feedback are not available remotely.
     #[arg(long, value_name = "ENDPOINT", num_args = 0..=1, default_missing_value = cdpr_zenoh::DEFAULT_ENDPOINT)]
     pub remote: Option<String>,
     #[command(flatten)]
     pub zenoh: ZenohArgs,
 }
 
+fn size_arg(s: &str) -> Result<u64, String> {
+    parse_split_size(s).map_err(|e| e.to_string())
+}
+
+fn duration_arg(s: &str) -> Result<Duration, String> {
+    parse_split_duration(s).map_err(|e| e.to_string())
+}
+
+/// A comma-separated list of stream names (`cdpr play --topics`).
 pub fn parse_topics(list: &str) -> Result<Vec<Stream>> {
     let mut out = Vec::new();
     for t in list.split(',').filter(|t| !t.trim().is_empty()) {
@@ -122,9 +152,19 @@ pub fn run(a: RecordArgs) -> Result<()> {
         config_toml: toml,
         start_time_ns: start,
     };
+    let TopicSelection {
+        streams,
+        foxglove,
+        foxglove_log,
+    } = select_topics(&name, &a.topics, &a.exclude)?;
     let writer = WriterOptions {
-        foxglove_hz: a.foxglove_hz,
+        foxglove_hz: if foxglove { a.foxglove_hz } else { 0.0 },
+        foxglove_log,
         ..WriterOptions::default()
+    };
+    let split = SplitPolicy {
+        max_bytes: a.split_size,
+        max_duration: a.split_duration,
     };
     let remote = a.remote.is_some() || a.zenoh.zenoh_config.is_some() || !a.zenoh.connect.is_empty();
     let summary = if remote {
@@ -141,7 +181,6 @@ pub fn run(a: RecordArgs) -> Result<()> {
         } else {
             z.connect.join(",")
         };
-        let streams = parse_topics(&a.topics)?;
         anyhow::ensure!(
             streams
                 .iter()
@@ -162,6 +201,7 @@ pub fn run(a: RecordArgs) -> Result<()> {
             streams,
             duration: a.duration.map(Duration::from_secs_f64),
             writer,
+            split,
             chunk_period: Duration::from_secs_f64(a.chunk_period),
             stop,
         };
@@ -170,36 +210,62 @@ pub fn run(a: RecordArgs) -> Result<()> {
             eprintln!(
                 "cdpr record: recording {name} from {endpoint} (zenoh: {}; setpoint, feedback and truth are not available remotely) into {}",
                 names.join(","),
-                out.display()
+                first_file(&out, split).display()
             );
         })
         .with_context(|| format!("recording into {}", out.display()))?
     } else {
-        record_local(&a, names, ipc, robot, session, writer, &out, &name)?
+        let local = Local {
+            names,
+            ipc,
+            robot,
+            session,
+            streams,
+            writer,
+            split,
+        };
+        record_local(&a, local, &out, &name)?
     };
     report(&summary, &out, a.json)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn record_local(
-    a: &RecordArgs,
+/// The file the recording starts in: `out`, or its part 0.
+fn first_file(out: &std::path::Path, split: SplitPolicy) -> PathBuf {
+    if split.is_split() {
+        cdpr_record::split::part_path(out, 0)
+    } else {
+        out.to_path_buf()
+    }
+}
+
+/// What a local recording needs besides the arguments.
+struct Local {
     names: ServiceNames,
     ipc: cdpr_rt::ipc::Config,
     robot: cdpr_model::Robot,
     session: SessionInfo,
+    streams: Vec<Stream>,
     writer: WriterOptions,
+    split: SplitPolicy,
+}
+
+fn record_local(
+    a: &RecordArgs,
+    l: Local,
     out: &std::path::Path,
     name: &str,
 ) -> Result<cdpr_record::RecordSummary> {
+    let split = l.split;
     let opts = RecordOptions {
         out: out.to_path_buf(),
-        names,
-        ipc,
-        robot,
-        session,
-        streams: parse_topics(&a.topics)?,
+        names: l.names,
+        ipc: l.ipc,
+        robot: l.robot,
+        session: l.session,
+        streams: l.streams,
         duration: a.duration.map(Duration::from_secs_f64),
-        writer,
+        writer: l.writer,
+        split,
         chunk_period: Duration::from_secs_f64(a.chunk_period),
         cycle: Duration::from_micros(250),
         rt: a.rt.then_some(cdpr_rt::rt::RtRequest {
@@ -208,20 +274,36 @@ fn record_local(
         }),
     };
     record(&opts, || {
-        eprintln!("cdpr record: recording {name} into {}", out.display());
+        eprintln!(
+            "cdpr record: recording {name} into {}",
+            first_file(out, split).display()
+        );
     })
     .with_context(|| format!("recording into {}", out.display()))
 }
 
 fn report(summary: &cdpr_record::RecordSummary, out: &std::path::Path, json: bool) -> Result<()> {
     let st = &summary.stats;
+    let written = match summary.parts.as_slice() {
+        [one] => one.path.display().to_string(),
+        parts => format!(
+            "{} parts, {} .. {}",
+            parts.len(),
+            parts.first().map_or(out.display(), |p| p.path.display()),
+            parts.last().map_or(out.display(), |p| p.path.display())
+        ),
+    };
     eprintln!(
-        "cdpr record: stopped ({}) after {:.1} s: {} bytes written to {}",
+        "cdpr record: stopped ({}) after {:.1} s: {} bytes written to {written}",
         if summary.interrupted { "signal" } else { "duration" },
         summary.wall_s,
         summary.bytes,
-        out.display()
     );
+    if summary.parts.len() > 1 {
+        for p in &summary.parts {
+            eprintln!("  {}: {} bytes, {} msgs", p.path.display(), p.bytes, p.messages);
+        }
+    }
     for (stream, s) in &st.streams {
         let dur = match (s.first_log_ns, s.last_log_ns) {
             (Some(f), Some(l)) if l > f => (l - f) as f64 * 1e-9,
@@ -233,10 +315,15 @@ fn report(summary: &cdpr_record::RecordSummary, out: &std::path::Path, json: boo
             0.0
         };
         eprintln!(
-            "  {stream:<10} {:>9} msgs {rate:>8.1} Hz  max gap {:.4} s  drops {}{}",
+            "  {stream:<10} {:>9} msgs {rate:>8.1} Hz  max gap {:.4} s  drops {}{}{}",
             s.count,
             s.max_gap_ns as f64 * 1e-9,
             s.sequence_drops,
+            if s.decimated > 0 {
+                format!(" (decimated by the bridge {})", s.decimated)
+            } else {
+                String::new()
+            },
             if s.sequence_restarts > 0 {
                 format!(" (restarts {})", s.sequence_restarts)
             } else {
@@ -250,6 +337,14 @@ fn report(summary: &cdpr_record::RecordSummary, out: &std::path::Path, json: boo
         st.max_backlog,
         st.max_drain_interval_ns as f64 * 1e-6
     );
+    if let Some(rt) = &st.remote_telemetry {
+        match (rt.lost, rt.bridge_published) {
+            (Some(l), Some(p)) => {
+                eprintln!("  telemetry: the bridge published {p} samples while recording, {l} never arrived")
+            }
+            _ => eprintln!("  telemetry drops include the bridge's decimation: {}", rt.method),
+        }
+    }
     if json {
         println!("{}", serde_json::to_string_pretty(st)?);
     }

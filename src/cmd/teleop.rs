@@ -59,7 +59,9 @@ pub enum Action {
         #[arg(long, value_name = "S", default_value_t = 3.0)]
         duration: f64,
     },
-    /// Play a trajectory the core knows by name.
+    /// List the trajectories the robot can play (name, duration).
+    Trajectories,
+    /// Play a trajectory the core knows by name (see `trajectories`).
     Trajectory {
         name: String,
         #[arg(long = "for", value_name = "S", default_value_t = 30.0)]
@@ -95,6 +97,22 @@ pub fn run(a: TeleopArgs) -> Result<()> {
                 print!("{}", c.toml);
                 Ok(())
             }
+        }
+        Action::Trajectories => {
+            let c = client.config()?;
+            if a.json {
+                return print(&a, &c.trajectories);
+            }
+            if c.trajectories.is_empty() {
+                println!(
+                    "robot `{}` lists no trajectories (a recording plays, or an older bridge)",
+                    c.robot
+                );
+            }
+            for t in &c.trajectories {
+                println!("{:<24} {:>7.1} s", t.name, t.duration_s);
+            }
+            Ok(())
         }
         Action::Check { position } => {
             let p = parse_floats::<3>(position, "position")?;

@@ -51,6 +51,10 @@ pub struct UpArgs {
     /// `replay`.
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
+    /// Serve the robot live to the Foxglove app from the bridge (see `cdpr bridge
+    /// --foxglove`); bare `--foxglove` binds 127.0.0.1:8765, this machine only.
+    #[arg(long, value_name = "ADDR:PORT", num_args = 0..=1, default_missing_value = cdpr_foxglove::DEFAULT_ADDR)]
+    pub foxglove: Option<String>,
     /// Where the children's logs go (default: a new directory under the system temp dir).
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
@@ -83,6 +87,13 @@ impl System {
         match &a.zenoh_config {
             Some(z) => bridge.extend(["--zenoh-config".into(), z.display().to_string()]),
             None => bridge.extend(["--listen".into(), a.listen.clone()]),
+        }
+        if let Some(addr) = &a.foxglove {
+            bridge.extend(["--foxglove".into(), addr.clone()]);
+        }
+        // The bridge lists the core's trajectories (`cdpr teleop trajectories`).
+        if let Some(d) = &a.trajectories {
+            bridge.extend(["--trajectories".into(), d.display().to_string()]);
         }
         let controller = a.controller.as_str().to_string();
         let support: Vec<String> = match &a.support {
@@ -350,6 +361,9 @@ pub fn run(a: UpArgs) -> Result<()> {
         a.rate.is_finite() && a.rate > 0.0,
         "--rate must be a positive number"
     );
+    if let Some(addr) = &a.foxglove {
+        cdpr_foxglove::live::parse_addr(addr).context("--foxglove")?;
+    }
     let robot = a.config.load()?;
     let names = cdpr_rt::msgs::ServiceNames::new(&robot.name)?;
     // The prefix is shared with `cdpr tui` run from another terminal unless one is given.
@@ -384,6 +398,9 @@ pub fn run(a: UpArgs) -> Result<()> {
         println!("  drive:    cdpr teleop -e {endpoint} velocity --linear 0.05,0,0 --for 2");
         if let Some(f) = &a.record {
             println!("  recording: {} (cdpr info / play / replay)", f.display());
+        }
+        if let Some(addr) = &a.foxglove {
+            println!("  3-D view: Foxglove app → Open connection → Foxglove WebSocket → ws://{addr}");
         }
         println!("  logs:     {}", sys.log_dir.display());
         println!("  Ctrl-C stops everything.");

@@ -54,6 +54,8 @@ pub fn apply(state: &mut AppState, u: Update, now: f64) {
     match u {
         Update::Telemetry(t) => state.on_telemetry(&t, now),
         Update::Event(e) => state.on_event(&e),
+        Update::Announced { event, message } => state.on_announcement(&event, &message),
+        Update::Player(p) => state.on_player(p),
         Update::Truth(t) => state.on_truth(&t, now),
         Update::Control(c) => state.on_control(c),
         Update::ControlRefused(why) => {

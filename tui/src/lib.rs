@@ -9,6 +9,7 @@
 //! - [`source`]: a [`DataSource`] yields [`Update`]s (telemetry, events, control, link);
 //!   a [`CommandSink`] takes the console's [`Outgoing`] commands;
 //! - [`state`]: [`AppState`] and its `on_*` updates (connection staleness, history, slice);
+//!   [`eventlog`]: the events list (who numbered each event, repeats folded);
 //! - [`action`]: keys → [`Action`] → [`update`] → [`Outgoing`]; [`console_tick`] (the dead
 //!   man and the 20 Hz velocity stream);
 //! - [`render`]: one module per panel, [`render()`](render::render) and [`render_to_buffer`];
@@ -17,6 +18,7 @@
 
 pub mod action;
 pub mod app;
+pub mod eventlog;
 pub mod history;
 pub mod remote;
 pub mod render;
@@ -30,4 +32,4 @@ pub use app::{run, RunOptions, TuiError};
 pub use render::{render, render_to_buffer};
 pub use robot_view::{RobotView, WorkspaceSlice};
 pub use source::{CommandSink, DataSource, IceoryxSource, NullSink, SourceError, Update};
-pub use state::{AppState, Connection, Control, ControlInfo, Mode};
+pub use state::{AppState, Connection, Control, ControlInfo, Mode, PlayerStatus};

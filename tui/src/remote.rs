@@ -154,10 +154,7 @@ impl DataSource for ZenohSource {
             }
         }
         for e in self.events.drain() {
-            match Event::try_from(&e) {
-                Ok(ev) => out.push(Update::Event(ev)),
-                Err(err) => tracing::warn!(error = %err, "undecodable event skipped"),
-            }
+            out.extend(update_of_event(&e));
         }
         self.feed.drain(out);
         Ok(())
@@ -165,6 +162,25 @@ impl DataSource for ZenohSource {
 
     fn describe(&self) -> String {
         format!("zenoh cdpr/{}", self.client.keys().robot())
+    }
+}
+
+/// An event from the bridge's `events` key as an update: the bridge's own announcements
+/// (the only ones with a sentence) apart from the core's events it forwards, since each
+/// sender numbers and stamps its events itself. `None` (logged) when undecodable.
+pub fn update_of_event(e: &cdpr_json::EventJson) -> Option<Update> {
+    match Event::try_from(e) {
+        Ok(event) => Some(match &e.message {
+            Some(m) => Update::Announced {
+                event,
+                message: m.clone(),
+            },
+            None => Update::Event(event),
+        }),
+        Err(err) => {
+            tracing::warn!(error = %err, "undecodable event skipped");
+            None
+        }
     }
 }
 

@@ -19,7 +19,16 @@ use crate::state::ControlInfo;
 #[allow(clippy::large_enum_variant)]
 pub enum Update {
     Telemetry(Telemetry),
+    /// An event of the core (numbered and stamped by it).
     Event(Event),
+    /// An announcement of the Zenoh bridge's own: its numbering and clock, and its
+    /// sentence (see [`crate::eventlog`]).
+    Announced {
+        event: Event,
+        message: String,
+    },
+    /// The recording player's report of itself (`cdpr play --tui`).
+    Player(crate::state::PlayerStatus),
     /// The simulated drive's ground truth (local iceoryx2 source, simulated robot only).
     Truth(Truth),
     Control(ControlInfo),

@@ -7,8 +7,12 @@
 
 use std::collections::VecDeque;
 
-use cdpr_model::Robot;
-use cdpr_msgs::{Event, EventKind, Telemetry, Truth};
+use cdpr_model::geometry::kinematics::Pose;
+use cdpr_model::tension::{Mode as TensionMode, TensionSolver};
+use cdpr_model::{Robot, Vector3};
+use cdpr_msgs::{Event, Telemetry, Truth};
+
+pub use crate::eventlog::{EventLine, EventOrigin};
 
 /// How old (s) a truth sample may be and still be shown beside live telemetry.
 pub const TRUTH_FRESH_S: f64 = 0.5;
@@ -94,69 +98,6 @@ pub enum Severity {
     Alarm,
 }
 
-/// One line of the events panel.
-#[derive(Debug, Clone, PartialEq)]
-pub struct EventLine {
-    pub sequence: u32,
-    pub timestamp_ns: u64,
-    /// `None` for a kind this build does not know.
-    pub kind: Option<EventKind>,
-    pub severity: Severity,
-    pub text: String,
-}
-
-impl EventLine {
-    /// The display form of an event: kind, reason, source, field, state change.
-    pub fn of(e: &Event) -> Self {
-        let kind = e.kind().ok();
-        let severity = match kind {
-            Some(EventKind::EstopLatched) => Severity::Alarm,
-            Some(EventKind::CommandRejected) | None => Severity::Warn,
-            Some(EventKind::SafetyChanged) => match e.safety_state() {
-                Ok(cdpr_msgs::SafetyState::Fault) => Severity::Alarm,
-                Ok(cdpr_msgs::SafetyState::Ok) => Severity::Info,
-                _ => Severity::Warn,
-            },
-            _ => Severity::Info,
-        };
-        let mut text = match kind {
-            Some(k) => k.as_str().to_string(),
-            None => format!("event {}", e.kind),
-        };
-        match e.reason() {
-            Ok(cdpr_msgs::Reason::None) => {}
-            Ok(r) => text.push_str(&format!(" ({r})")),
-            Err(_) => text.push_str(&format!(" (reason {})", e.reason)),
-        }
-        match kind {
-            Some(EventKind::ModeChanged) => {
-                if let (Ok(p), Ok(m)) = (e.previous_mode(), e.mode()) {
-                    text.push_str(&format!(" {p} -> {m}"));
-                }
-            }
-            Some(EventKind::SafetyChanged | EventKind::EstopLatched | EventKind::Reset) => {
-                if let (Ok(p), Ok(s)) = (e.previous_safety_state(), e.safety_state()) {
-                    text.push_str(&format!(" {p} -> {s}"));
-                }
-            }
-            _ => {}
-        }
-        if let Some(f) = e.field().filter(|f| !f.is_empty()) {
-            text.push_str(&format!(" field={f}"));
-        }
-        if let Some(s) = e.source() {
-            text.push_str(&format!(" by {s}"));
-        }
-        Self {
-            sequence: e.sequence,
-            timestamp_ns: e.timestamp_ns,
-            kind,
-            severity,
-            text,
-        }
-    }
-}
-
 /// A transient message in the header (a refused key, an e-stop sent, a send error).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StatusLine {
@@ -225,13 +166,31 @@ impl Default for ConsoleState {
     }
 }
 
-/// What this UI believes of the player (it only ever sends relative requests, plus the
-/// rate it last asked for).
+/// What the player reports of itself (`cdpr play --tui` asks it a few times a second and
+/// hands the reply over as [`crate::Update::Player`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlayerStatus {
+    /// Where the play is, s after the recording's first sample.
+    pub position_s: f64,
+    /// The recording's length, s.
+    pub duration_s: f64,
+    /// 1 = real time; 0 = as fast as possible.
+    pub rate: f64,
+    pub paused: bool,
+}
+
+/// What this UI believes of the player: what it last asked for (it only ever sends
+/// relative requests, plus a rate), corrected by the player's own reports when it sends
+/// them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlayerView {
     pub paused: bool,
     /// Playback rate last requested (1 = real time).
     pub rate: f64,
+    /// Position in the recording, s, from the player's last report (`None` until one).
+    pub position_s: Option<f64>,
+    /// The recording's length, s, from the player's last report.
+    pub duration_s: Option<f64>,
 }
 
 impl Default for PlayerView {
@@ -239,6 +198,8 @@ impl Default for PlayerView {
         Self {
             paused: false,
             rate: 1.0,
+            position_s: None,
+            duration_s: None,
         }
     }
 }
@@ -262,6 +223,15 @@ pub struct AppState {
     pub events: VecDeque<EventLine>,
     pub robot: RobotView,
     pub slice: WorkspaceSlice,
+    /// The capacity margin of the latest telemetry's commanded pose, N: how far from their
+    /// bounds the tensions can be kept there, by the best distribution any equilibrium
+    /// allows (`max_t min_i min(t_i - t_min, t_max - t_i)`, plate mode, the test the core's
+    /// workspace check uses). Telemetry carries only the margin of the distribution it
+    /// commands, the minimum-norm one, which sits on `t_min` whenever a bound is active and
+    /// so reads 0.0 N almost everywhere; this says how much tension error or unmodelled
+    /// load the pose tolerates. `None` before telemetry, or when no tensions within the
+    /// bounds hold the plate there.
+    pub capacity_margin: Option<f64>,
     pub connection: Connection,
     pub control: Control,
     pub console: ConsoleState,
@@ -295,6 +265,7 @@ impl AppState {
             events: VecDeque::with_capacity(MAX_EVENTS),
             robot: RobotView::new(robot),
             slice: WorkspaceSlice::new(robot),
+            capacity_margin: None,
             connection: Connection::Waiting,
             control: Control::default(),
             console: ConsoleState::default(),
@@ -362,18 +333,44 @@ impl AppState {
         if let Some(p) = self.plate_position() {
             self.slice.update(&self.model, p[2]);
         }
+        self.capacity_margin = capacity_margin_of(&self.model, t);
         self.tick_connection(now);
         self.now = self.now.max(now);
         self.dirty = true;
     }
 
-    /// A new event, kept among the last `MAX_EVENTS`.
+    /// A core event, kept among the last `MAX_EVENTS` lines (repeats folded, see
+    /// [`crate::eventlog`]).
     pub fn on_event(&mut self, e: &Event) {
-        if self.events.len() == MAX_EVENTS {
-            self.events.pop_front();
-        }
-        self.events.push_back(EventLine::of(e));
+        crate::eventlog::push(&mut self.events, EventLine::of(e), MAX_EVENTS);
         self.dirty = true;
+    }
+
+    /// An announcement of the bridge's own (its numbering, its clock, its sentence).
+    pub fn on_announcement(&mut self, e: &Event, message: &str) {
+        crate::eventlog::push(&mut self.events, EventLine::announced(e, message), MAX_EVENTS);
+        self.dirty = true;
+    }
+
+    /// The player's report of itself: it, not what this UI last asked for, is the truth.
+    pub fn on_player(&mut self, p: PlayerStatus) {
+        self.player.paused = p.paused;
+        if p.rate > 0.0 {
+            self.player.rate = p.rate;
+        }
+        self.player.position_s = Some(p.position_s);
+        self.player.duration_s = Some(p.duration_s);
+        self.dirty = true;
+    }
+
+    /// Whether the data shown is a recording played back: in player mode, or when the
+    /// telemetry says so (a monitor watching `cdpr play`).
+    pub fn is_playback(&self) -> bool {
+        self.mode == Mode::Player
+            || self
+                .telemetry
+                .as_ref()
+                .is_some_and(|t| t.has(Telemetry::PLAYBACK))
     }
 
     /// A control report from the source (arbitration). From then on it, not telemetry,
@@ -458,4 +455,16 @@ impl AppState {
             }
         };
     }
+}
+
+/// The capacity margin at the commanded pose of `t` (see [`AppState::capacity_margin`]).
+/// A few microseconds (one model evaluation, a small linear programme): done once per
+/// telemetry sample, not per frame.
+fn capacity_margin_of(robot: &Robot, t: &Telemetry) -> Option<f64> {
+    let pose = Pose {
+        p: Vector3::from(t.commanded_position),
+        r: cdpr_model::geometry::rotation::matrix_of(&t.commanded_orientation),
+    };
+    let eval = robot.eval(&pose, &Vector3::zeros()).ok()?;
+    TensionSolver::new(robot).capacity_margin(robot, &eval, TensionMode::Plate)
 }

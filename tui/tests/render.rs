@@ -12,7 +12,7 @@ use ratatui::Terminal;
 
 use common::{find, live_state, text};
 
-const SIZES: [(u16, u16); 3] = [(160, 48), (100, 30), (50, 15)];
+const SIZES: [(u16, u16); 4] = [(160, 48), (100, 30), (80, 24), (50, 15)];
 
 #[test]
 fn wide_layout_shows_every_panel_and_values() {
@@ -269,6 +269,6 @@ fn events_show_their_time_and_severity() {
         13_000_000_000,
     ));
     let t = text(&render_to_buffer(&s, 160, 48));
-    assert!(t.contains("12.345s ALARM #7"), "{t}");
-    assert!(t.contains("13.000s info  #8"), "{t}");
+    assert!(t.contains("12.345s ALARM   core#7"), "{t}");
+    assert!(t.contains("13.000s info    core#8"), "{t}");
 }

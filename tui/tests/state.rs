@@ -101,7 +101,8 @@ fn events_keep_the_last_fifty() {
             i,
             0,
         );
-        e.set_source("op1").unwrap();
+        // Distinct senders: a repeat of one would be folded into one line.
+        e.set_source(&format!("op{i}")).unwrap();
         s.on_event(&e);
     }
     assert_eq!(s.events.len(), MAX_EVENTS);
@@ -110,7 +111,7 @@ fn events_keep_the_last_fifty() {
     assert_eq!(last.kind, Some(EventKind::CommandRejected));
     assert!(last.text.contains("out_of_range_command"), "{}", last.text);
     assert!(last.text.contains("field=plate_linear_velocity"), "{}", last.text);
-    assert!(last.text.contains("op1"), "{}", last.text);
+    assert!(last.text.contains("by op59"), "{}", last.text);
 }
 
 #[test]

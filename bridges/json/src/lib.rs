@@ -37,7 +37,7 @@ pub use error::{decode, encode, reason_for, DecodeError, DecodeErrorKind, MAX_PA
 pub use player::{PlayerAction, PlayerOp, PlayerReply, PlayerRequest};
 pub use reply::{
     BridgeCounters, ConfigReply, ControlAction, ControlReply, ControlRequest, CoreLink, ErrorReply,
-    PoseCheckReply, PoseCheckRequest, StatusReply,
+    PoseCheckReply, PoseCheckRequest, StatusReply, TrajectoryInfo,
 };
 pub use request::{
     CommandKind, EstopCommand, HoldCommand, PoseCommand, ResetCommand, TrajectoryCommand, VelocityCommand,

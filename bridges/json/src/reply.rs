@@ -195,6 +195,21 @@ pub struct ConfigReply {
     pub workspace_max: [f64; 3],
     /// Cable exit points on the frame, F0, m (index 0 is cable 1).
     pub exit_points: [[f64; 3]; N_MOTORS],
+    /// The trajectories a `trajectory` command may name: the built-in ones, or those of
+    /// the `--trajectories` directory the bridge was given (`cdpr up` gives the core and
+    /// the bridge the same). Empty from a bridge that does not say (or a player).
+    #[serde(default)]
+    pub trajectories: Vec<TrajectoryInfo>,
+}
+
+/// One trajectory the robot can play.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryInfo {
+    /// The name a `trajectory` command gives (the file stem).
+    pub name: String,
+    /// How long it runs, s.
+    pub duration_s: f64,
 }
 
 /// The reply to a query whose payload is invalid.

@@ -160,7 +160,10 @@ fn mutated_examples_fail_schema_and_decoder() {
             let mut m = obj.clone();
             m.insert(key.clone(), wrong);
             mutants.push((format!("{key} of the wrong type"), Value::Object(m)));
-            if let Value::Array(items) = v {
+            // Only a fixed-length array (a vector, the eight cables) is wrong one short; a
+            // list (the trajectories a bridge offers) may have any length.
+            let fixed = s.schema["properties"][key.as_str()].get("minItems").is_some();
+            if let (Value::Array(items), true) = (v, fixed) {
                 let mut m = obj.clone();
                 m.insert(key.clone(), Value::Array(items[1..].to_vec()));
                 mutants.push((format!("{key} one element short"), Value::Object(m)));

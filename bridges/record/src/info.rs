@@ -48,6 +48,9 @@ pub struct ChannelInfo {
     /// Missing sequence numbers (single-publisher streams only; `null` if unknown).
     pub sequence_drops: Option<u64>,
     pub sequence_restarts: Option<u64>,
+    /// Sequence gaps that are the source's decimation, not in `sequence_drops` (remote
+    /// telemetry, from the recorder's statistics; `null` if unknown, e.g. from a scan).
+    pub sequence_decimated: Option<u64>,
 }
 
 /// A whole file.
@@ -184,6 +187,7 @@ fn from_summary(path: &Path, f: &mut std::fs::File, len: u64, start: u64) -> Res
             max_gap_s: live.as_ref().map(|l| l.max_gap_ns as f64 * 1e-9),
             sequence_drops: live.as_ref().filter(|_| single).map(|l| l.sequence_drops),
             sequence_restarts: live.as_ref().filter(|_| single).map(|l| l.sequence_restarts),
+            sequence_decimated: live.as_ref().filter(|_| single).map(|l| l.decimated),
         });
     }
     out.sort_by_key(|c| c.id);
@@ -287,6 +291,7 @@ pub fn scan(rec: &crate::reader::Recording) -> Result<FileInfo, RecordError> {
                 max_gap_s: Some(a.max_gap as f64 * 1e-9),
                 sequence_drops: single.then_some(a.drops),
                 sequence_restarts: single.then_some(a.restarts),
+                sequence_decimated: None,
                 topic: a.topic,
                 schema: a.schema,
                 message_encoding: a.encoding,
@@ -380,6 +385,27 @@ pub fn render(i: &FileInfo) -> String {
             g("streams_unavailable")
         );
         let _ = writeln!(s, "           telemetry: {}", g("telemetry"));
+        if let Some(rt) = i
+            .recorder_stats
+            .as_ref()
+            .and_then(|r| r.remote_telemetry.as_ref())
+        {
+            let _ = match (rt.lost, rt.decimated) {
+                (Some(l), Some(d)) => writeln!(
+                    s,
+                    "           telemetry gaps (whole recording): {} = {d} decimated by the bridge + {l} lost \
+                     ({} published, {} arrived)",
+                    rt.sequence_gaps,
+                    rt.bridge_published.unwrap_or(0),
+                    rt.arrived.unwrap_or(0)
+                ),
+                _ => writeln!(
+                    s,
+                    "           telemetry gaps: {}, decimation and losses not told apart ({})",
+                    rt.sequence_gaps, rt.method
+                ),
+            };
+        }
     }
     if let (Some(a), Some(b)) = (i.start_ns, i.end_ns) {
         let _ = writeln!(s, "time:      {} .. {}", utc(a), utc(b));

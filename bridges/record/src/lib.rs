@@ -4,9 +4,11 @@
 //!
 //! - [`record`]: every iceoryx2 stream of one robot (commands, setpoints, feedback,
 //!   telemetry, events) as cdpr-json on `/cdpr/<robot>/<stream>` (message encoding `json`,
-//!   schema encoding `jsonschema`, the schemas of `cdpr_json::schemas()`), plus Foxglove
-//!   frames and a cable scene at 50 Hz, the robot config as an attachment and session
+//!   schema encoding `jsonschema`, the schemas of `cdpr_json::schemas()`), plus the
+//!   Foxglove view of the live bridge (`cdpr_foxglove`: frames and the scene at 50 Hz, the
+//!   events as `foxglove.Log`; protobuf, the SDK's schemas), the robot config as an attachment and session
 //!   metadata. Chunked, zstd, chunks closed every second.
+//! - [`split`]: a recording as numbered parts by size or duration, each a complete file.
 //! - [`remote`]: the same layout from what a robot's bridge publishes on Zenoh (no
 //!   setpoints or feedback: they never leave the robot's host).
 //! - [`info`]: what a file holds, from its summary (fast) or by a linear scan (a file whose
@@ -18,8 +20,8 @@
 //! - [`replay`]: the recorded commands and feedback through [`cdpr_rt::CoreTick::step`]
 //!   again, tick by tick on the recorded clock, compared with the recorded setpoints.
 
+pub mod decimation;
 pub mod export;
-pub mod foxglove;
 pub mod info;
 pub mod play;
 pub mod ports;
@@ -27,6 +29,7 @@ pub mod reader;
 pub mod record;
 pub mod remote;
 pub mod replay;
+pub mod split;
 pub mod staging;
 pub mod topics;
 pub mod writer;
@@ -35,6 +38,7 @@ pub mod zplay;
 pub use info::{info, FileInfo, ReadMethod};
 pub use ports::{PortError, Sample};
 pub use record::{record, RecordOptions, RecordSummary};
+pub use split::{Part, SplitPolicy, SplitWriter};
 pub use writer::{RecorderStats, SessionInfo, SessionWriter, StreamStats, WriterOptions};
 
 /// Any failure of this crate.

@@ -7,10 +7,9 @@
 //! The writer (the calling thread) encodes JSON, writes MCAP and compresses chunks, so a
 //! chunk's zstd pass (milliseconds) never delays the draining: the services' buffers hold
 //! only 4 samples, i.e. 4 ms at 1 kHz. Chunks are closed every `chunk_period` (1 s) as well
-//! as by size, so a killed recorder loses at most about one second.
+//! as by size, so a killed recorder loses at most about one second. The writer is a
+//! [`SplitWriter`]: one file, or numbered parts by size or duration (`crate::split`).
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -22,7 +21,8 @@ use cdpr_msgs::{ServiceNames, Stream};
 use cdpr_rt::ipc::{node, wait, Config};
 
 use crate::ports::{RecorderPorts, Sample};
-use crate::writer::{RecorderStats, SessionInfo, SessionWriter, WriterOptions};
+use crate::split::{Part, SplitPolicy, SplitWriter};
+use crate::writer::{RecorderStats, SessionInfo, WriterOptions};
 use crate::RecordError;
 
 /// Wall clock, ns since the Unix epoch.
@@ -43,6 +43,8 @@ pub struct RecordOptions {
     pub streams: Vec<Stream>,
     pub duration: Option<Duration>,
     pub writer: WriterOptions,
+    /// One file, or parts by size or duration (`crate::split`).
+    pub split: SplitPolicy,
     /// Chunks are closed at least this often.
     pub chunk_period: Duration,
     /// Sleep of the receive loop between drains.
@@ -55,8 +57,12 @@ pub struct RecordOptions {
 /// A finished recording.
 #[derive(Debug, Clone)]
 pub struct RecordSummary {
+    /// The whole recording's (every part's, merged).
     pub stats: RecorderStats,
+    /// Bytes of every part.
     pub bytes: u64,
+    /// The files written, in order: `out` alone, or its parts.
+    pub parts: Vec<Part>,
     pub wall_s: f64,
     /// Stopped by a signal (else by `--duration`).
     pub interrupted: bool,
@@ -70,8 +76,7 @@ struct Loop {
 /// Records until SIGINT/SIGTERM or `duration`; `ready` is called once the subscribers exist
 /// (and the file's header is on disk).
 pub fn record(opts: &RecordOptions, ready: impl FnOnce()) -> Result<RecordSummary, RecordError> {
-    let file = File::create(&opts.out).map_err(|e| RecordError::Io(opts.out.display().to_string(), e))?;
-    let mut w = SessionWriter::new(BufWriter::new(file), &opts.session, &opts.robot, opts.writer)?;
+    let mut w = SplitWriter::create(&opts.out, opts.split, &opts.session, &opts.robot, opts.writer)?;
     let (tx, rx) = mpsc::channel::<(u64, Sample)>();
     let backlog = Arc::new(std::sync::atomic::AtomicU64::new(0));
     let interrupted = Arc::new(AtomicBool::new(false));
@@ -171,27 +176,17 @@ pub fn record(opts: &RecordOptions, ready: impl FnOnce()) -> Result<RecordSummar
     st.max_backlog = max_backlog;
     st.drain_loops = l.loops;
     st.max_drain_interval_ns = l.max_interval_ns;
-    close(w, &opts.out, t0, interrupted.load(Ordering::Relaxed))
+    close(w, t0, interrupted.load(Ordering::Relaxed))
 }
 
-/// Ends a recording, local or remote: the MCAP summary and index written, the file
-/// flushed and synced, and the run summed up.
-pub(crate) fn close(
-    w: SessionWriter<BufWriter<File>>,
-    out: &std::path::Path,
-    t0: Instant,
-    interrupted: bool,
-) -> Result<RecordSummary, RecordError> {
-    let (stats, bw) = w.finish()?;
-    let f = bw
-        .into_inner()
-        .map_err(|e| RecordError::Io(out.display().to_string(), e.into_error()))?;
-    f.sync_all()
-        .map_err(|e| RecordError::Io(out.display().to_string(), e))?;
-    let bytes = f.metadata().map(|m| m.len()).unwrap_or(0);
+/// Ends a recording, local or remote: the last part's summary and index written, every
+/// file synced, and the run summed up.
+pub(crate) fn close(w: SplitWriter, t0: Instant, interrupted: bool) -> Result<RecordSummary, RecordError> {
+    let (stats, parts) = w.finish()?;
     Ok(RecordSummary {
         stats,
-        bytes,
+        bytes: parts.iter().map(|p| p.bytes).sum(),
+        parts,
         wall_s: t0.elapsed().as_secs_f64(),
         interrupted,
     })

@@ -5,9 +5,10 @@
 //! file says so (metadata [`METADATA_REMOTE`], shown by `cdpr info`) rather than pretend:
 //!
 //! - **telemetry**: `cdpr/<robot>/state`, the bridge's *decimated* telemetry (its
-//!   `--state-rate`, 100 Hz by default). The payload's own sequence numbers are kept, so
-//!   the sequence gaps counted as "drops" include the decimation unless the bridge's state
-//!   rate is at least the core's rate;
+//!   `--state-rate`, 100 Hz by default). The payload's own sequence numbers are kept; the
+//!   gaps the decimation makes are told apart from real losses with the bridge's
+//!   `state_published` counter, read from its `status` at the start and the stop
+//!   ([`crate::decimation`]): `sequence_drops` are the losses, `decimated` the rest;
 //! - **events**: `cdpr/<robot>/events`, the core's events and the bridge's own
 //!   (`command_rejected`, `control_changed`; their `field`/`message` are not part of the
 //!   `Event` message and are not kept). The two senders number their events separately,
@@ -29,23 +30,23 @@
 //! every `chunk_period`.
 
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
-use cdpr_json::{CommandKind, EventJson, TelemetryJson};
+use cdpr_json::{CommandKind, EventJson, StatusReply, TelemetryJson};
 use cdpr_model::Robot;
 use cdpr_msgs::{Event, Stream, Telemetry};
 use cdpr_zenoh::frontend::json::decode_command;
 use cdpr_zenoh::Keys;
 use zenoh::Wait;
 
+use crate::decimation::{BridgeCount, RemoteTelemetryStats};
 use crate::ports::Sample;
 use crate::record::{wall_ns, RecordSummary};
-use crate::writer::{SessionInfo, SessionWriter, WriterOptions};
+use crate::split::{SplitPolicy, SplitWriter};
+use crate::writer::{SessionInfo, WriterOptions};
 use crate::RecordError;
 
 /// Name of the metadata record that describes a remote recording (keys `source`,
@@ -69,6 +70,8 @@ pub struct RemoteOptions {
     pub streams: Vec<Stream>,
     pub duration: Option<Duration>,
     pub writer: WriterOptions,
+    /// One file, or parts by size or duration (`crate::split`).
+    pub split: SplitPolicy,
     pub chunk_period: Duration,
     /// Set (e.g. by a SIGINT/SIGTERM handler) to stop.
     pub stop: Arc<AtomicBool>,
@@ -92,8 +95,9 @@ pub fn remote_metadata(endpoint: &str, streams: &[Stream]) -> BTreeMap<String, S
     m.insert("streams_unavailable".into(), names(unavailable));
     m.insert(
         "telemetry".into(),
-        "cdpr/<robot>/state: decimated by the bridge to its state rate; sequence gaps include \
-         the decimation unless that rate >= the core's"
+        "cdpr/<robot>/state: decimated by the bridge to its state rate; sequence gaps are \
+         split into decimated and lost (sequence_drops) by the bridge's state_published count \
+         at start and stop (cdpr-recorder-stats: remote_telemetry)"
             .into(),
     );
     m.insert(
@@ -155,8 +159,7 @@ pub fn record_remote(
     opts: &RemoteOptions,
     ready: impl FnOnce(&[Stream]),
 ) -> Result<RecordSummary, RecordError> {
-    let file = File::create(&opts.out).map_err(|e| RecordError::Io(opts.out.display().to_string(), e))?;
-    let mut w = SessionWriter::new(BufWriter::new(file), &opts.session, &opts.robot, opts.writer)?;
+    let mut w = SplitWriter::create(&opts.out, opts.split, &opts.session, &opts.robot, opts.writer)?;
     w.add_metadata(METADATA_REMOTE, remote_metadata(&opts.endpoint, &opts.streams))?;
     let session = zenoh::open(opts.zenoh.clone())
         .wait()
@@ -165,6 +168,7 @@ pub fn record_remote(
     // (log time, sample, sender for the sequence count: events only).
     let (tx, rx) = mpsc::channel::<(u64, Sample, Option<&'static [u8]>)>();
     let undecodable = Arc::new(AtomicU64::new(0));
+    let arrived = Arc::new(AtomicU64::new(0));
     type Decoder = Box<dyn Fn(&str, &[u8]) -> Option<(Sample, Option<&'static [u8]>)> + Send + Sync>;
     let declare = |key: String, f: Decoder| {
         let (tx, bad) = (tx.clone(), undecodable.clone());
@@ -194,10 +198,19 @@ pub fn record_remote(
         .collect();
     for s in &recorded {
         match s {
-            Stream::Telemetry => subs.push(declare(
-                keys.state(),
-                Box::new(|_, b| telemetry_sample(b).map(|s| (s, None))),
-            )?),
+            Stream::Telemetry => {
+                let arrived = arrived.clone();
+                subs.push(declare(
+                    keys.state(),
+                    Box::new(move |_, b| {
+                        // What the bridge's count is held against: a sample that does not
+                        // decode is not in the file, so it counts as lost.
+                        let s = telemetry_sample(b)?;
+                        arrived.fetch_add(1, Ordering::SeqCst);
+                        Some((s, None))
+                    }),
+                )?)
+            }
             Stream::Event => subs.push(declare(
                 keys.events(),
                 Box::new(|_, b| event_sample(b).map(|(s, from)| (s, Some(from)))),
@@ -218,6 +231,9 @@ pub fn record_remote(
         }
     }
     drop(tx);
+    let telemetry = recorded.contains(&Stream::Telemetry);
+    let count = || bridge_count(&session, &keys, &arrived);
+    let start = if telemetry { count() } else { Err(String::new()) };
     ready(&recorded);
     let t0 = Instant::now();
     let mut last_flush = Instant::now();
@@ -240,6 +256,7 @@ pub fn record_remote(
             break;
         }
     }
+    let stop = if telemetry { count() } else { Err(String::new()) };
     // Stop the callbacks, then write what they had already queued.
     for s in subs {
         let _ = s.undeclare().wait();
@@ -251,8 +268,52 @@ pub fn record_remote(
     if bad > 0 {
         tracing::warn!(undecodable = bad, "payloads that did not decode were skipped");
     }
+    if telemetry {
+        let gaps = w.total_stats().drops(Stream::Telemetry);
+        let rt = RemoteTelemetryStats::account(start, stop, gaps);
+        if rt.lost.is_none() {
+            tracing::warn!(why = %rt.method, "telemetry drops include the bridge's decimation");
+        }
+        // The last part's file holds the whole recording's division; its own telemetry
+        // statistics take it when it is the whole recording.
+        let single = w.parts_closed() == 0;
+        let st = w.stats_mut();
+        if single {
+            if let Some(t) = st.streams.get_mut(Stream::Telemetry.suffix()) {
+                rt.apply(t);
+            }
+        }
+        st.remote_telemetry = Some(rt);
+    }
     let _ = session.close().wait();
-    crate::record::close(w, &opts.out, t0, interrupted)
+    crate::record::close(w, t0, interrupted)
+}
+
+/// How long a `status` query may take at the start and the stop.
+const STATUS_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// The bridge's `state_published` and the recorder's arrivals at one `status` reply
+/// ([`crate::decimation`] for why they line up); `Err`: why there is none.
+fn bridge_count(session: &zenoh::Session, keys: &Keys, arrived: &AtomicU64) -> Result<BridgeCount, String> {
+    let key = keys.status();
+    let replies = session
+        .get(&key)
+        .timeout(STATUS_TIMEOUT)
+        .wait()
+        .map_err(|e| format!("cannot query `{key}`: {e}"))?;
+    let reply = replies.recv().map_err(|_| format!("no reply on `{key}`"))?;
+    // Read once the reply is in: every sample put before it has been counted.
+    let now = arrived.load(Ordering::SeqCst);
+    let sample = reply
+        .into_result()
+        .map_err(|e| format!("`{key}` answered an error: {:?}", e.payload().try_to_string()))?;
+    let status: StatusReply =
+        cdpr_json::decode(&sample.payload().to_bytes()).map_err(|e| format!("`{key}`: {e}"))?;
+    Ok(BridgeCount {
+        published: status.counters.state_published,
+        arrived: now,
+        playback: status.playback,
+    })
 }
 
 #[cfg(test)]

@@ -120,6 +120,11 @@ impl<W: Write + Seek> Committer<W> {
         Ok(())
     }
 
+    /// Bytes committed so far (the provisional end after them not counted).
+    pub fn committed(&self) -> u64 {
+        self.committed
+    }
+
     /// The output, after the last commit.
     pub fn into_inner(self) -> W {
         self.out

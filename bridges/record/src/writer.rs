@@ -10,7 +10,10 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, WriteOptions, Writer};
 use serde::{Deserialize, Serialize};
 
-use crate::foxglove;
+use cdpr_foxglove::SceneBuilder;
+use cdpr_zenoh::egress::Origin;
+use foxglove::Encode;
+
 use crate::ports::Sample;
 use crate::staging::{Committer, Staging};
 use crate::topics::{self, MESSAGE_ENCODING, SCHEMA_ENCODING};
@@ -48,6 +51,8 @@ pub struct WriterOptions {
     pub zstd_level: u32,
     /// Foxglove frames and scene at most this often (Hz); 0: none.
     pub foxglove_hz: f64,
+    /// Every event also as `foxglove.Log`.
+    pub foxglove_log: bool,
 }
 
 impl Default for WriterOptions {
@@ -56,6 +61,7 @@ impl Default for WriterOptions {
             chunk_size: 4 << 20,
             zstd_level: 3,
             foxglove_hz: 50.0,
+            foxglove_log: true,
         }
     }
 }
@@ -74,6 +80,11 @@ pub struct StreamStats {
     pub sequence_drops: u64,
     /// Times the sequence went backwards or repeated (a restarted publisher).
     pub sequence_restarts: u64,
+    /// Sequence gaps that are the source's decimation, not losses, and so not in
+    /// `sequence_drops`: remote telemetry, which the bridge publishes at its state rate
+    /// (set at the end of a remote recording, [`crate::decimation`]). 0 in older files.
+    #[serde(default)]
+    pub decimated: u64,
     /// Bytes of JSON written.
     pub bytes: u64,
 }
@@ -134,6 +145,10 @@ pub struct RecorderStats {
     /// Receive-loop iterations, and the largest interval between two drains (ns).
     pub drain_loops: u64,
     pub max_drain_interval_ns: u64,
+    /// A remote recording's telemetry: decimation and losses told apart by the bridge's
+    /// counters ([`crate::decimation`]); absent for a local recording.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub remote_telemetry: Option<crate::decimation::RemoteTelemetryStats>,
 }
 
 impl RecorderStats {
@@ -143,6 +158,17 @@ impl RecorderStats {
     }
 }
 
+/// A channel of Foxglove message type `M` (its schema and encoding from the SDK).
+fn foxglove_channel<M: Encode, W: Write + Seek>(
+    mcap: &mut Writer<W>,
+    topic: &str,
+    meta: &BTreeMap<String, String>,
+) -> mcap::McapResult<u16> {
+    let schema = M::get_schema().expect("Foxglove's well-known types have schemas");
+    let id = mcap.add_schema(&schema.name, &schema.encoding, &schema.data)?;
+    mcap.add_channel(id, topic, &M::get_message_encoding(), meta)
+}
+
 /// An MCAP writer for one session.
 pub struct SessionWriter<W: Write + Seek> {
     mcap: Writer<Staging>,
@@ -150,7 +176,11 @@ pub struct SessionWriter<W: Write + Seek> {
     channels: [u16; N_STREAMS],
     tf_channel: u16,
     scene_channel: u16,
-    robot: Robot,
+    log_channel: u16,
+    scene: SceneBuilder,
+    /// Log time of the last fixed scene (frame, plate, sphere...): again every second, so a
+    /// viewer that seeks anywhere sees the whole robot.
+    last_fixed_ns: Option<u64>,
     options: WriterOptions,
     trackers: [SequenceTracker; N_STREAMS],
     stats: RecorderStats,
@@ -193,28 +223,13 @@ impl<W: Write + Seek> SessionWriter<W> {
                 mcap.add_channel(schema, &topics::topic(&session.robot, s), MESSAGE_ENCODING, &meta)?;
         }
         meta.remove("type_name");
-        let tf = mcap.add_schema(
-            foxglove::FRAME_TRANSFORM,
-            SCHEMA_ENCODING,
-            foxglove::frame_transform_schema().as_bytes(),
-        )?;
-        let tf_channel = mcap.add_channel(
-            tf,
-            &format!("/cdpr/{}/tf", session.robot),
-            MESSAGE_ENCODING,
-            &meta,
-        )?;
-        let scene = mcap.add_schema(
-            foxglove::SCENE_UPDATE,
-            SCHEMA_ENCODING,
-            foxglove::scene_update_schema().as_bytes(),
-        )?;
-        let scene_channel = mcap.add_channel(
-            scene,
-            &format!("/cdpr/{}/scene", session.robot),
-            MESSAGE_ENCODING,
-            &meta,
-        )?;
+        // The Foxglove channels: the SDK's own schemas and encoding (protobuf), the topics
+        // of the live view (`cdpr bridge --foxglove`), so a recording looks like the robot did.
+        let fox = cdpr_foxglove::topics::Topics::new(&session.robot);
+        let tf_channel = foxglove_channel::<foxglove::schemas::FrameTransform, _>(&mut mcap, &fox.tf, &meta)?;
+        let scene_channel =
+            foxglove_channel::<foxglove::schemas::SceneUpdate, _>(&mut mcap, &fox.scene, &meta)?;
+        let log_channel = foxglove_channel::<foxglove::schemas::Log, _>(&mut mcap, &fox.log, &meta)?;
         let mut md = BTreeMap::new();
         md.insert("software_version".to_string(), session.software_version.clone());
         md.insert("robot".to_string(), session.robot.clone());
@@ -244,7 +259,9 @@ impl<W: Write + Seek> SessionWriter<W> {
             channels,
             tf_channel,
             scene_channel,
-            robot: robot.clone(),
+            log_channel,
+            scene: SceneBuilder::new(robot),
+            last_fixed_ns: None,
             options,
             trackers: Default::default(),
             stats: RecorderStats::default(),
@@ -297,6 +314,15 @@ impl<W: Write + Seek> SessionWriter<W> {
         )?;
         match sample {
             Sample::Feedback(f) => self.last_feedback = Some(*f),
+            Sample::Event(e) if self.options.foxglove_log => {
+                let origin = if sender == Some(crate::remote::SENDER_BRIDGE) {
+                    Origin::Bridge
+                } else {
+                    Origin::Core
+                };
+                let log = cdpr_foxglove::log::log(e, origin, None, None, log_ns);
+                self.write_encoded(self.log_channel, log_ns, e.timestamp_ns, &log)?;
+            }
             Sample::Telemetry(t) if self.options.foxglove_hz > 0.0 => {
                 let period = (1e9 / self.options.foxglove_hz) as u64;
                 if self.last_foxglove_ns.is_none_or(|l| log_ns >= l + period) {
@@ -312,22 +338,32 @@ impl<W: Write + Seek> SessionWriter<W> {
     }
 
     fn write_foxglove(&mut self, log_ns: u64, t: &cdpr_msgs::Telemetry) -> mcap::McapResult<()> {
-        let tfs = foxglove::frame_transforms(&self.robot, t, self.last_feedback.as_ref(), log_ns);
-        for tf in tfs {
-            self.write_json(self.tf_channel, log_ns, t.timestamp_ns, &tf)?;
+        let imu = self
+            .last_feedback
+            .as_ref()
+            .and_then(|f| f.imu_orientation().copied());
+        for tf in self.scene.transforms(t, imu.as_ref(), log_ns) {
+            self.write_encoded(self.tf_channel, log_ns, t.timestamp_ns, &tf)?;
         }
-        let scene = foxglove::scene_update(&self.robot, t, log_ns);
-        self.write_json(self.scene_channel, log_ns, t.timestamp_ns, &scene)
+        if self.last_fixed_ns.is_none_or(|l| log_ns >= l + 1_000_000_000) {
+            self.last_fixed_ns = Some(log_ns);
+            let fixed = self.scene.fixed(log_ns);
+            self.write_encoded(self.scene_channel, log_ns, t.timestamp_ns, &fixed)?;
+        }
+        let cables = self.scene.cables(t, log_ns);
+        self.write_encoded(self.scene_channel, log_ns, t.timestamp_ns, &cables)
     }
 
-    fn write_json(
+    fn write_encoded<M: Encode>(
         &mut self,
         channel: u16,
         log_ns: u64,
         publish_ns: u64,
-        v: &serde_json::Value,
+        m: &M,
     ) -> mcap::McapResult<()> {
-        let data = serde_json::to_vec(v).expect("a JSON value serializes");
+        let mut data = Vec::with_capacity(m.encoded_len().unwrap_or(256));
+        m.encode(&mut data)
+            .expect("a Foxglove message encodes into a growable buffer");
         self.seq = self.seq.wrapping_add(1);
         self.stats.foxglove_messages += 1;
         self.mcap.write_to_known_channel(
@@ -358,6 +394,20 @@ impl<W: Write + Seek> SessionWriter<W> {
         self.stats.timed_flushes += 1;
         self.mcap.flush()?;
         Ok(self.file.commit(false)?)
+    }
+
+    /// Bytes of the file written so far (the provisional end not counted): what a split
+    /// by size compares with its limit.
+    pub fn bytes_committed(&self) -> u64 {
+        self.file.committed()
+    }
+
+    /// Makes this (new) file continue `from`, the previous part of a split recording: its
+    /// sequence trackers, taken, so a sample missing at the boundary counts as one drop, in
+    /// this part. Nothing else carries over: the Foxglove frames start again with this
+    /// part's first telemetry, so a part opened alone shows the scene from its start.
+    pub fn carry_over(&mut self, from: &mut Self) {
+        self.trackers = std::mem::take(&mut from.trackers);
     }
 
     /// The statistics so far.

@@ -159,6 +159,8 @@ impl ZenohSink {
             workspace_min: robot.workspace_min.into(),
             workspace_max: robot.workspace_max.into(),
             exit_points: robot.exit_points.map(|p| p.into()),
+            // A recording plays back; it cannot run a trajectory.
+            trajectories: Vec::new(),
         };
         let key = keys.config();
         queryables.push(

@@ -225,6 +225,7 @@ fn the_file_is_a_whole_mcap_file_whenever_the_recorder_has_written() {
     let opts = WriterOptions {
         chunk_size: 16 << 10,
         foxglove_hz: 0.0,
+        foxglove_log: false,
         ..WriterOptions::default()
     };
     let mut w = SessionWriter::new(CheckedFile::default(), &session(), &robot, opts).unwrap();

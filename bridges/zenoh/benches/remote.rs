@@ -147,7 +147,20 @@ fn main() {
         let (robot, ice, names, stop) = (robot.clone(), ice.clone(), names.clone(), stop.clone());
         std::thread::spawn(move || {
             let z = ZenohOptions::listen_on(ep).build(Role::Bridge).unwrap();
-            cdpr_zenoh::run_bridge(&robot, "", &names, &ice, z, BridgeOptions::default(), stop).unwrap();
+            let served = cdpr_zenoh::Served {
+                robot: &robot,
+                toml: "",
+                trajectories: Vec::new(),
+            };
+            cdpr_zenoh::run_bridge(
+                served,
+                &names,
+                &ice,
+                cdpr_zenoh::FrontEnds::zenoh(z),
+                BridgeOptions::default(),
+                stop,
+            )
+            .unwrap();
         });
     }
     let node = node("bench", &ice).unwrap();

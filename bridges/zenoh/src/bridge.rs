@@ -14,10 +14,10 @@ use std::sync::mpsc::sync_channel;
 use std::sync::Arc;
 use std::time::Duration;
 
-use cdpr_json::BridgeCounters;
+use cdpr_json::{BridgeCounters, TrajectoryInfo};
 use cdpr_model::Robot;
 use cdpr_msgs::ServiceNames;
-use cdpr_rt::ipc::{ClientPorts, Config as IceoryxConfig, IpcError, TruthPort};
+use cdpr_rt::ipc::{ClientPorts, Config as IceoryxConfig, FeedbackPort, IpcError, TruthPort};
 use zenoh::Wait;
 
 use crate::arbiter::LeaseLimits;
@@ -102,13 +102,40 @@ fn first_sequence() -> u32 {
         .unwrap_or(0)
 }
 
+/// The front-ends the bridge serves: the Zenoh JSON API on `zenoh` (always), and any more
+/// outbound [`Sink`]s beside it (the Foxglove live view), which receive the same decimated
+/// telemetry and numbered events.
+pub struct FrontEnds {
+    pub zenoh: zenoh::Config,
+    pub sinks: Vec<Arc<dyn Sink>>,
+}
+
+impl FrontEnds {
+    /// The Zenoh JSON API only.
+    pub fn zenoh(config: zenoh::Config) -> Self {
+        Self {
+            zenoh: config,
+            sinks: Vec::new(),
+        }
+    }
+}
+
+/// The robot the bridge serves.
+#[derive(Debug, Clone)]
+pub struct Served<'a> {
+    pub robot: &'a Robot,
+    /// The robot config as loaded, handed to remote displays (`config`).
+    pub toml: &'a str,
+    /// The trajectories the core was given, listed by `config`.
+    pub trajectories: Vec<TrajectoryInfo>,
+}
+
 /// Runs the bridge until `stop` is set or the process is asked to terminate.
 pub fn run_bridge(
-    robot: &Robot,
-    robot_toml: &str,
+    served: Served<'_>,
     names: &ServiceNames,
     iceoryx: &IceoryxConfig,
-    zenoh_config: zenoh::Config,
+    front_ends: FrontEnds,
     options: BridgeOptions,
     stop: Arc<AtomicBool>,
 ) -> Result<BridgeCounters, BridgeError> {
@@ -117,20 +144,24 @@ pub fn run_bridge(
     let ports = ClientPorts::open(&node, names)?;
     // The drive's ground truth, when it is a simulator: forwarded for remote displays.
     let truth = TruthPort::open(&node, names)?;
-    let session = zenoh::open(zenoh_config)
+    // The drive's feedback, for the sphere's IMU orientation (a 3-D view shows it).
+    let feedback = FeedbackPort::open(&node, names)?;
+    let session = zenoh::open(front_ends.zenoh)
         .wait()
         .map_err(|e| BridgeError::Open(e.to_string()))?;
     let keys = Keys::new(names.robot());
-    let tick = cdpr_rt::TickConfig::for_robot(robot, 1000.0);
+    let tick = cdpr_rt::TickConfig::for_robot(served.robot, 1000.0);
     let info = RobotInfo {
         name: keys.robot().to_string(),
-        robot: robot.clone(),
-        toml: robot_toml.to_string(),
+        robot: served.robot.clone(),
+        toml: served.toml.to_string(),
         limits: tick.command_limits,
         min_margin: tick.safety.min_margin,
+        trajectories: served.trajectories,
     };
     let ingress = Ingress::new(tick.command_limits, options.lease, first_sequence());
-    let sinks: Vec<Arc<dyn Sink>> = vec![Arc::new(ZenohJson::new(session.clone(), &keys))];
+    let mut sinks: Vec<Arc<dyn Sink>> = vec![Arc::new(ZenohJson::new(session.clone(), &keys))];
+    sinks.extend(front_ends.sinks);
     let egress = Egress::new(sinks, options.state_rate_hz);
     let (kick, kicked) = sync_channel::<()>(1);
     let hub = Arc::new(Hub::new(info, ingress, egress, kick, options.core_timeout));
@@ -141,7 +172,14 @@ pub fn run_bridge(
         state_rate_hz = options.state_rate_hz,
         "bridge running"
     );
-    let counters = pump::run(&hub, &node, (&ports, &truth), &kicked, options.cycle, &stop)?;
+    let counters = pump::run(
+        &hub,
+        &node,
+        (&ports, &truth, &feedback),
+        &kicked,
+        options.cycle,
+        &stop,
+    )?;
     tracing::info!(?counters, "bridge stopped");
     Ok(counters)
 }

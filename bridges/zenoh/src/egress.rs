@@ -15,16 +15,34 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use cdpr_json::BridgeCounters;
-use cdpr_msgs::{Event, Telemetry, Truth};
+use cdpr_msgs::{DriveFeedback, Event, Telemetry, Truth};
 
 /// One event as the front-ends receive it: the core's message, plus the bridge's field and
 /// sentence when the bridge judged something (the core's own events carry neither).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Announcement {
     pub event: Event,
+    /// Who numbered the event: the core and the bridge count separately.
+    pub origin: Origin,
     /// Overrides the event's own `field` when set.
     pub field: Option<String>,
     pub message: Option<String>,
+}
+
+/// Who numbered an event (each counts its own, from 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Origin {
+    Core,
+    Bridge,
+}
+
+impl Origin {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Origin::Core => "core",
+            Origin::Bridge => "bridge",
+        }
+    }
 }
 
 /// A front-end's outbound half. Both calls must return quickly and never block (see the
@@ -33,6 +51,11 @@ pub trait Sink: Send + Sync {
     /// A decimated telemetry sample, and the drive's newest ground truth if any arrived
     /// since the previous call (sent once: a stopped simulator's last truth is not repeated).
     fn telemetry(&self, sample: &Telemetry, truth: Option<&Truth>);
+
+    /// The drive's newest feedback, when some arrived since the previous sample went out;
+    /// called right after [`Sink::telemetry`], so at most at the telemetry's rate. A 3-D
+    /// view takes the sphere's IMU orientation from it; most front-ends ignore it.
+    fn feedback(&self, _newest: &DriveFeedback) {}
 
     /// One event, already numbered and stamped.
     fn event(&self, announcement: &Announcement);
@@ -120,6 +143,15 @@ impl Egress {
         true
     }
 
+    /// The drive's newest feedback (taken, so it goes out once), after a sample went out.
+    pub fn offer_feedback(&self, feedback: &mut Option<DriveFeedback>) {
+        if let Some(fb) = feedback.take() {
+            for s in &self.sinks {
+                s.feedback(&fb);
+            }
+        }
+    }
+
     /// One of the bridge's own events: numbered (per bridge, from 1) and stamped with
     /// `now_ns`, then fanned out.
     pub fn announce(&self, mut event: Event, field: Option<String>, message: Option<String>, now_ns: u64) {
@@ -129,6 +161,7 @@ impl Egress {
         event.timestamp_ns = now_ns;
         self.fan_out(&Announcement {
             event,
+            origin: Origin::Bridge,
             field,
             message,
         });
@@ -139,6 +172,7 @@ impl Egress {
     pub fn forward(&self, event: &Event) {
         self.fan_out(&Announcement {
             event: *event,
+            origin: Origin::Core,
             field: None,
             message: None,
         });

@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 
 use cdpr_json::{
     BridgeCounters, ConfigReply, ControlAction, ControlReply, CoreLink, PoseCheckReply, PoseCheckRequest,
-    StatusReply,
+    StatusReply, TrajectoryInfo,
 };
 use cdpr_model::tension::TensionSolver;
 use cdpr_model::Robot;
@@ -46,6 +46,8 @@ pub struct RobotInfo {
     pub limits: CommandLimits,
     /// The capacity margin the core keeps, N.
     pub min_margin: f64,
+    /// The trajectories the core was given (`config` lists them).
+    pub trajectories: Vec<TrajectoryInfo>,
 }
 
 /// What the callbacks and the loop share, under one mutex.
@@ -243,6 +245,7 @@ impl Hub {
             workspace_min: r.workspace_min.into(),
             workspace_max: r.workspace_max.into(),
             exit_points: r.exit_points.map(|p| p.into()),
+            trajectories: self.robot.trajectories.clone(),
         }
     }
 

@@ -32,7 +32,7 @@ pub mod source;
 pub mod token;
 pub mod zconfig;
 
-pub use bridge::{run_bridge, BridgeError, BridgeOptions};
+pub use bridge::{run_bridge, BridgeError, BridgeOptions, FrontEnds, Served};
 pub use client::{Client, ClientError, ControlGuard};
 pub use keys::Keys;
 pub use source::SourceId;

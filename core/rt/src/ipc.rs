@@ -389,6 +389,26 @@ impl ClientPorts {
     }
 }
 
+/// An observer of the drive's feedback (the bridge, for the sphere's IMU orientation in a
+/// 3-D view). The core has its own subscriber; this one never affects it.
+#[derive(Debug)]
+pub struct FeedbackPort {
+    feedback: Sub<DriveFeedback>,
+}
+
+impl FeedbackPort {
+    pub fn open(node: &Node<ipc::Service>, names: &ServiceNames) -> Result<Self, IpcError> {
+        Ok(Self {
+            feedback: subscriber(node, names, Stream::Feedback)?,
+        })
+    }
+
+    /// Drains the feedback, keeping the newest in `slot`; whether anything arrived.
+    pub fn receive_newest(&self, slot: &mut Option<DriveFeedback>) -> Result<bool, IpcError> {
+        newest(&self.feedback, slot)
+    }
+}
+
 /// A subscriber to a simulated drive's ground truth (`cdpr/<robot>/truth`): what recorders,
 /// displays and tests compare the live system with. The core never opens it.
 #[derive(Debug)]

@@ -6,7 +6,7 @@ use ratatui::style::{Color, Style};
 use ratatui::text::Line;
 use ratatui::widgets::{Clear, Paragraph, Wrap};
 
-use super::{panel, RenderInto};
+use super::{panel, Look, RenderInto};
 use crate::state::{AppState, Mode};
 
 /// The key lines of `mode`.
@@ -54,7 +54,7 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
         height: h,
     };
     Clear.render_into(popup, buf);
-    let block = panel(" Help: keys ").border_style(Style::new().fg(Color::Cyan));
+    let block = panel(" Help: keys ", Look::Boxed).border_style(Style::new().fg(Color::Cyan));
     Paragraph::new(lines.into_iter().map(Line::raw).collect::<Vec<_>>())
         .wrap(Wrap { trim: false })
         .block(block)

@@ -1,12 +1,18 @@
 //! Drawing: [`render`] lays the panels out for the terminal's size and draws each from
 //! the read-only [`AppState`]; one module per panel.
 //!
-//! Layouts: wide (≥ `WIDE_COLS` columns) puts tensions, pose, health and events on the
-//! left and the sphere charts and top view on the right; narrow stacks tensions, then pose
-//! beside health, then the charts beside the top view (events only when tall enough);
-//! below `MIN_COLS` × `MIN_ROWS` a compact summary (safety and tensions) asks for a bigger
-//! terminal, since the safety state and the tensions are what must stay visible.
+//! Arrangements ([`arrangement`]): wide (≥ `WIDE_COLS` × `WIDE_ROWS`) puts tensions, pose,
+//! health and events on the left and the sphere charts and top view on the right; stacked
+//! (narrower, ≥ `STACK_ROWS` rows) stacks tensions, then pose beside health, then the
+//! charts beside the top view, then events; anything smaller down to `MIN_COLS` ×
+//! `MIN_ROWS` gets the compact arrangement, which keeps every panel and all its data (80 ×
+//! 24, a laptop's default terminal, is what it is made for); below that a summary (safety
+//! and tensions) asks for a bigger terminal, since the safety state and the tensions are
+//! what must stay visible.
+//!
+//! Every line is written to fit its panel: a line that cannot shows `…` where it was cut.
 
+mod chrome;
 mod events;
 mod health;
 mod help;
@@ -19,7 +25,7 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Paragraph};
+use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
 use cdpr_msgs::SafetyState;
@@ -49,59 +55,142 @@ pub fn render_to_buffer(state: &AppState, w: u16, h: u16) -> Buffer {
     buf
 }
 
+/// Which arrangement of the panels a terminal of `w` × `h` gets (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Arrangement {
+    /// Below `MIN_COLS` × `MIN_ROWS`: the safety state, the tensions and a hint.
+    Summary,
+    /// Every panel, ruled instead of boxed, tensions in two columns, numbers instead of
+    /// charts: what fits 80 × 24.
+    Compact,
+    /// Stacked, boxed panels (narrower than `WIDE_COLS`, at least `STACK_ROWS` rows).
+    Stacked,
+    /// Two columns of boxed panels (`WIDE_COLS` × `WIDE_ROWS` and more).
+    Wide,
+}
+
+/// From this height (and `WIDE_COLS` wide), two columns of boxed panels.
+pub const WIDE_ROWS: u16 = 40;
+/// From this height (narrower than `WIDE_COLS`), the stacked boxed panels.
+pub const STACK_ROWS: u16 = 42;
+
+pub fn arrangement(w: u16, h: u16) -> Arrangement {
+    if w < MIN_COLS || h < MIN_ROWS {
+        Arrangement::Summary
+    } else if w >= WIDE_COLS && h >= WIDE_ROWS {
+        Arrangement::Wide
+    } else if w < WIDE_COLS && h >= STACK_ROWS {
+        Arrangement::Stacked
+    } else {
+        Arrangement::Compact
+    }
+}
+
 fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
-    if area.width < MIN_COLS || area.height < MIN_ROWS {
-        compact(area, buf, state);
+    let arr = arrangement(area.width, area.height);
+    if arr == Arrangement::Summary {
+        summary(area, buf, state);
         return;
     }
-    let [header, body, footer] =
-        Layout::vertical([Constraint::Length(1), Constraint::Min(0), Constraint::Length(1)]).areas(area);
-    header_line(state).render_into(header, buf);
-    footer_line(state).render_into(footer, buf);
-    if area.width >= WIDE_COLS {
-        let [left, right] =
-            Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(body);
-        let [t, p, h, e] = Layout::vertical([
-            Constraint::Length(tensions::HEIGHT),
-            Constraint::Length(pose::HEIGHT),
-            Constraint::Length(health::HEIGHT),
-            Constraint::Min(3),
-        ])
-        .areas(left);
-        tensions::draw(t, buf, state);
-        pose::draw(p, buf, state);
-        health::draw(h, buf, state);
-        events::draw(e, buf, state);
-        let [s, v] = Layout::vertical([Constraint::Percentage(55), Constraint::Percentage(45)]).areas(right);
-        sphere::draw(s, buf, state);
-        topview::draw(v, buf, state);
-    } else {
-        let events_h = if body.height >= 40 { 8 } else { 0 };
-        let [t, mid, low, e] = Layout::vertical([
-            Constraint::Length(tensions::HEIGHT),
-            Constraint::Length(health::HEIGHT),
-            Constraint::Min(4),
-            Constraint::Length(events_h),
-        ])
-        .areas(body);
-        tensions::draw(t, buf, state);
-        let [p, h] = Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(mid);
-        pose::draw(p, buf, state);
-        health::draw(h, buf, state);
-        let [s, v] = Layout::horizontal([Constraint::Percentage(55), Constraint::Percentage(45)]).areas(low);
-        sphere::draw(s, buf, state);
-        topview::draw(v, buf, state);
-        if events_h > 0 {
-            events::draw(e, buf, state);
-        }
+    let footer = chrome::footer_lines(state, area.width);
+    let progress_h = u16::from(state.mode == Mode::Player);
+    let [header, progress, body, foot] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Length(progress_h),
+        Constraint::Min(0),
+        Constraint::Length(footer.len() as u16),
+    ])
+    .areas(area);
+    chrome::header(header, buf, state);
+    if progress_h > 0 {
+        chrome::player_progress(progress, buf, state);
+    }
+    Paragraph::new(
+        footer
+            .into_iter()
+            .map(|l| Line::styled(l, Style::new().fg(Color::DarkGray)))
+            .collect::<Vec<_>>(),
+    )
+    .render_into(foot, buf);
+    match arr {
+        Arrangement::Wide => wide(body, buf, state),
+        Arrangement::Stacked => stacked(body, buf, state),
+        _ => ruled(body, buf, state),
     }
     if state.show_help {
         help::draw(area, buf, state);
     }
 }
 
+fn wide(body: Rect, buf: &mut Buffer, state: &AppState) {
+    let look = Look::Boxed;
+    let [left, right] =
+        Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(body);
+    let [t, p, h, e] = Layout::vertical([
+        Constraint::Length(tensions::HEIGHT),
+        Constraint::Length(pose::HEIGHT),
+        Constraint::Length(health::HEIGHT),
+        Constraint::Min(3),
+    ])
+    .areas(left);
+    tensions::draw(t, buf, state, look);
+    pose::draw(p, buf, state, look);
+    health::draw(h, buf, state, look);
+    events::draw(e, buf, state, look);
+    let [s, v] = Layout::vertical([Constraint::Percentage(55), Constraint::Percentage(45)]).areas(right);
+    sphere::draw(s, buf, state, look);
+    topview::draw(v, buf, state, look);
+}
+
+fn stacked(body: Rect, buf: &mut Buffer, state: &AppState) {
+    let look = Look::Boxed;
+    let [t, mid, low, e] = Layout::vertical([
+        Constraint::Length(tensions::HEIGHT),
+        Constraint::Length(health::HEIGHT),
+        Constraint::Min(4),
+        Constraint::Length(8),
+    ])
+    .areas(body);
+    tensions::draw(t, buf, state, look);
+    let [p, h] = Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(mid);
+    pose::draw(p, buf, state, look);
+    health::draw(h, buf, state, look);
+    let [s, v] = Layout::horizontal([Constraint::Percentage(55), Constraint::Percentage(45)]).areas(low);
+    sphere::draw(s, buf, state, look);
+    topview::draw(v, buf, state, look);
+    events::draw(e, buf, state, look);
+}
+
+/// The compact arrangement: a title rule per panel instead of a box (a box costs two rows
+/// per panel, which at 24 rows is the difference between all data and half of it); the
+/// tensions in two columns of four; then pose, sphere rates and events on the left,
+/// health and the top view on the right. Extra rows go to the events and the top view,
+/// extra columns to every panel.
+fn ruled(body: Rect, buf: &mut Buffer, state: &AppState) {
+    let look = Look::Ruled;
+    let [t, rest] =
+        Layout::vertical([Constraint::Length(tensions::RULED_HEIGHT), Constraint::Min(0)]).areas(body);
+    tensions::draw(t, buf, state, look);
+    let [left, right] = Layout::horizontal([Constraint::Ratio(1, 2), Constraint::Ratio(1, 2)])
+        .spacing(1)
+        .areas(rest);
+    let [p, s, e] = Layout::vertical([
+        Constraint::Length(pose::RULED_HEIGHT),
+        Constraint::Length(sphere::ruled_height(state, left.width)),
+        Constraint::Min(2),
+    ])
+    .areas(left);
+    pose::draw(p, buf, state, look);
+    sphere::draw(s, buf, state, look);
+    events::draw(e, buf, state, look);
+    let [h, v] =
+        Layout::vertical([Constraint::Length(health::RULED_HEIGHT), Constraint::Min(3)]).areas(right);
+    health::draw(h, buf, state, look);
+    topview::draw(v, buf, state, look);
+}
+
 /// Small terminals: what must stay visible, and a hint.
-fn compact(area: Rect, buf: &mut Buffer, state: &AppState) {
+fn summary(area: Rect, buf: &mut Buffer, state: &AppState) {
     let [head, body, hint] =
         Layout::vertical([Constraint::Length(2), Constraint::Min(0), Constraint::Length(1)]).areas(area);
     let mut lines = vec![Line::from(vec![
@@ -110,11 +199,11 @@ fn compact(area: Rect, buf: &mut Buffer, state: &AppState) {
             Style::new().add_modifier(Modifier::BOLD),
         ),
         Span::raw(" "),
-        connection_span(state.connection),
+        connection_span(state),
     ])];
     lines.push(Line::from(safety_spans(state)));
     Paragraph::new(lines).render_into(head, buf);
-    tensions::draw_rows(body, buf, state);
+    tensions::draw_rows(body, buf, state, 0..8);
     Paragraph::new(Line::styled(
         format!("enlarge to {MIN_COLS}x{MIN_ROWS} for all panels (q quits)"),
         Style::new().fg(Color::DarkGray),
@@ -123,38 +212,6 @@ fn compact(area: Rect, buf: &mut Buffer, state: &AppState) {
     if state.show_help {
         help::draw(area, buf, state);
     }
-}
-
-fn header_line(state: &AppState) -> Paragraph<'static> {
-    let mut spans = vec![
-        Span::styled(state.title.clone(), Style::new().add_modifier(Modifier::BOLD)),
-        Span::raw(format!(" [{}] ", state.mode.as_str())),
-        connection_span(state.connection),
-        Span::raw("  "),
-    ];
-    spans.extend(safety_spans(state));
-    if let Some(s) = &state.status {
-        spans.push(Span::raw("  "));
-        spans.push(Span::styled(s.text.clone(), severity_style(s.severity)));
-    }
-    Paragraph::new(Line::from(spans))
-}
-
-fn footer_line(state: &AppState) -> Paragraph<'static> {
-    let text = match state.mode {
-        Mode::Monitor => "q quit  ? help  space e-stop".to_string(),
-        Mode::Console => format!(
-            "q quit  ? help  space E-STOP  r reset  c control  wasd PgUp/PgDn move  ijkl uo sphere  \
-             x stop  +/- speed {:.0}% = {:.2} m/s",
-            state.console.speed_scale * 100.0,
-            state.console.speed_scale * crate::action::FULL_LINEAR
-        ),
-        Mode::Player => format!(
-            "q quit  ? help  space pause  <-/-> seek  up/down rate x{}",
-            fmt_rate(state.player.rate)
-        ),
-    };
-    Paragraph::new(Line::styled(text, Style::new().fg(Color::DarkGray)))
 }
 
 pub(crate) fn fmt_rate(r: f64) -> String {
@@ -196,8 +253,28 @@ pub(crate) fn safety_color(s: SafetyState) -> Color {
     }
 }
 
-pub(crate) fn connection_span(c: Connection) -> Span<'static> {
-    match c {
+/// How fresh the data is, in a word. A recording played back says so: `playback` where
+/// live data would say `live`, and `paused` while its player is (no data arrives then, which
+/// is not a stale or lost link), `ended` once it reported its end.
+pub(crate) fn connection_span(state: &AppState) -> Span<'static> {
+    if state.is_playback() {
+        let p = &state.player;
+        let ended = matches!((p.position_s, p.duration_s), (Some(x), Some(d)) if x >= d - 1e-3);
+        if p.paused {
+            return Span::styled(
+                "paused",
+                Style::new().fg(Color::Yellow).add_modifier(Modifier::BOLD),
+            );
+        }
+        match state.connection {
+            Connection::Live => return Span::styled("playback", Style::new().fg(Color::Green)),
+            Connection::Stale { .. } | Connection::Lost if ended => {
+                return Span::styled("ended", Style::new().fg(Color::Cyan))
+            }
+            _ => {}
+        }
+    }
+    match state.connection {
         Connection::Waiting => Span::styled("waiting", Style::new().fg(Color::DarkGray)),
         Connection::Live => Span::styled("live", Style::new().fg(Color::Green)),
         Connection::Stale { age_s } => {
@@ -215,9 +292,37 @@ pub(crate) fn severity_style(s: Severity) -> Style {
     }
 }
 
-/// A bordered panel with a title.
-pub(crate) fn panel(title: impl Into<Line<'static>>) -> Block<'static> {
-    Block::bordered().title(title.into())
+/// How a panel is framed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Look {
+    /// A box: where rows are plenty.
+    Boxed,
+    /// A title rule on top only: the compact arrangement, where the rows a box costs
+    /// would be taken from the data.
+    Ruled,
+}
+
+/// A panel with a title, framed as `look` says.
+pub(crate) fn panel(title: impl Into<Line<'static>>, look: Look) -> Block<'static> {
+    match look {
+        Look::Boxed => Block::bordered(),
+        Look::Ruled => Block::new().borders(Borders::TOP),
+    }
+    .title(title.into())
+}
+
+/// `s` cut to `width` columns, with `…` in place of what did not fit, so a cut is seen
+/// as one (every character the panels print is one column wide).
+pub(crate) fn fit(s: &str, width: usize) -> String {
+    if s.chars().count() <= width {
+        return s.to_string();
+    }
+    if width == 0 {
+        return String::new();
+    }
+    let mut out: String = s.chars().take(width - 1).collect();
+    out.push('…');
+    out
 }
 
 /// `Widget::render` by value into a buffer region (keeps the panel code short).

@@ -12,11 +12,23 @@ use ratatui::symbols::Marker;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis as ChartAxis, Chart, Dataset, GraphType, Paragraph};
 
-use super::{panel, RenderInto};
+use super::{fit, panel, Look, RenderInto};
 use crate::history::HISTORY_WINDOW_S;
 use crate::state::AppState;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
+/// Rows in the compact arrangement, `width` wide: the title rule and the three axes, plus
+/// a column heading when the labelled lines do not fit (see [`numbers`]).
+pub fn ruled_height(state: &AppState, width: u16) -> u16 {
+    let truth = state.fresh_truth(state.now).is_some();
+    // `ωx des +0.000 meas +0.000 err +0.000`, and ` true +0.000`.
+    let labelled = 36 + if truth { 12 } else { 0 };
+    if labelled <= width {
+        4
+    } else {
+        5
+    }
+}
 
 /// The rates shown now, per axis.
 struct Current {
@@ -36,7 +48,7 @@ fn current(state: &AppState) -> Option<Current> {
     })
 }
 
-pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
+pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState, look: Look) {
     let has_truth = state.fresh_truth(state.now).is_some();
     let mut title = vec![
         Span::raw(" Sphere rate (rad/s): "),
@@ -49,7 +61,14 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
         title.push(Span::styled("true", Style::new().fg(Color::Green)));
     }
     title.push(Span::raw(" "));
-    let block = panel(Line::from(title));
+    // Narrow, the title's words give way to the rows' column heading.
+    let wide_title: usize = title.iter().map(|s| s.content.chars().count()).sum();
+    let title = if wide_title + 2 > usize::from(area.width) {
+        Line::raw(" Sphere rate (rad/s) ")
+    } else {
+        Line::from(title)
+    };
+    let block = panel(title, look);
     let inner = block.inner(area);
     block.render_into(area, buf);
     let Some(Current {
@@ -66,24 +85,7 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
         return;
     };
     if inner.height < 9 || inner.width < 30 {
-        let mut lines = Vec::with_capacity(3);
-        for k in 0..3 {
-            let mut line = match meas {
-                Some(m) => format!(
-                    "ω{} des {:+.3} meas {:+.3} err {:+.3}",
-                    AXES[k],
-                    des[k],
-                    m[k],
-                    des[k] - m[k]
-                ),
-                None => format!("ω{} des {:+.3} meas -", AXES[k], des[k]),
-            };
-            if let Some(tr) = truth {
-                line.push_str(&format!(" true {:+.3}", tr[k]));
-            }
-            lines.push(Line::raw(line));
-        }
-        Paragraph::new(lines).render_into(inner, buf);
+        numbers(inner, buf, des, meas, truth);
         return;
     }
     let t_end = state.history.latest().map_or(0.0, |s| s.t);
@@ -150,4 +152,59 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
         .legend_position(None);
         chart.render_into(rows[k], buf);
     }
+}
+
+/// Too small for charts: the numbers, one line per axis, labelled where the width allows,
+/// else as a table under a heading (`des meas err true`), which needs a row more.
+fn numbers(inner: Rect, buf: &mut Buffer, des: [f64; 3], meas: Option<[f64; 3]>, truth: Option<[f64; 3]>) {
+    let labelled: Vec<String> = (0..3)
+        .map(|k| {
+            let mut line = match meas {
+                Some(m) => format!(
+                    "ω{} des {:+.3} meas {:+.3} err {:+.3}",
+                    AXES[k],
+                    des[k],
+                    m[k],
+                    des[k] - m[k]
+                ),
+                None => format!("ω{} des {:+.3} meas -", AXES[k], des[k]),
+            };
+            if let Some(tr) = truth {
+                line.push_str(&format!(" true {:+.3}", tr[k]));
+            }
+            line
+        })
+        .collect();
+    let fits = labelled
+        .iter()
+        .all(|l| l.chars().count() <= usize::from(inner.width));
+    let lines: Vec<Line> = if fits || inner.height < 4 {
+        labelled
+            .iter()
+            .map(|l| Line::raw(fit(l, usize::from(inner.width))))
+            .collect()
+    } else {
+        let cell = |v: Option<f64>| v.map_or_else(|| format!("{:>8}", "-"), |v| format!("{v:>+8.3}"));
+        let mut head = format!("  {:>8}{:>8}{:>8}", "des", "meas", "err");
+        if truth.is_some() {
+            head.push_str(&format!("{:>8}", "true"));
+        }
+        let mut v = vec![Line::styled(head, Style::new().fg(Color::DarkGray))];
+        for k in 0..3 {
+            let m = meas.map(|m| m[k]);
+            let mut row = format!(
+                "ω{}{}{}{}",
+                AXES[k],
+                cell(Some(des[k])),
+                cell(m),
+                cell(m.map(|m| des[k] - m))
+            );
+            if let Some(tr) = truth {
+                row.push_str(&cell(Some(tr[k])));
+            }
+            v.push(Line::raw(row));
+        }
+        v
+    };
+    Paragraph::new(lines).render_into(inner, buf);
 }

@@ -6,14 +6,14 @@
 //! bound colour and the tests can check it in the buffer.
 
 use ratatui::buffer::Buffer;
-use ratatui::layout::Rect;
+use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget};
 
 use cdpr_msgs::Telemetry;
 
-use super::{panel, RenderInto};
+use super::{panel, Look, RenderInto};
 use crate::state::AppState;
 
 /// Rows: 8 cables, the torque line, borders.
@@ -34,33 +34,73 @@ pub fn tension_color(t: f64, t_min: f64, t_max: f64) -> Color {
     }
 }
 
-pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
+/// Rows in the compact arrangement: the title rule, two columns of four cables, the
+/// torque line.
+pub const RULED_HEIGHT: u16 = 6;
+
+/// The title: bounds, the commanded tensions' margin, the pose's capacity margin.
+fn title(state: &AppState) -> Line<'static> {
     let r = &state.robot;
     let mut title = vec![Span::raw(format!(" Tensions [{:.0}..{:.0} N]", r.t_min, r.t_max))];
     if let Some(t) = &state.telemetry {
         let feasible = t.has(Telemetry::FEASIBLE);
         title.push(Span::styled(
-            format!(" margin {:.1} N ", t.tension_margin),
+            format!(" margin {:.1} N", t.tension_margin),
             Style::new().fg(if feasible { Color::Green } else { Color::Red }),
         ));
+        // The margin above is the commanded distribution's (0 whenever it rests on a
+        // bound); the capacity margin is what the pose itself allows (see
+        // `AppState::capacity_margin`).
+        let (cap, color) = match state.capacity_margin {
+            Some(c) => (format!("{c:.1} N"), tension_margin_color(c, r.t_max - r.t_min)),
+            None => ("none".to_string(), Color::Red),
+        };
+        title.push(Span::raw("  capacity "));
+        title.push(Span::styled(cap, Style::new().fg(color)));
         if !feasible {
-            title.push(Span::styled("INFEASIBLE ", Style::new().fg(Color::Red)));
+            title.push(Span::styled(" INFEASIBLE", Style::new().fg(Color::Red)));
         }
     }
-    let block = panel(Line::from(title));
+    title.push(Span::raw(" "));
+    Line::from(title)
+}
+
+/// A capacity margin is yellow within `NEAR_FRACTION` of the range, like a bar near a bound.
+fn tension_margin_color(margin: f64, range: f64) -> Color {
+    if margin <= 0.0 {
+        Color::Red
+    } else if margin < NEAR_FRACTION * range {
+        Color::Yellow
+    } else {
+        Color::Green
+    }
+}
+
+pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState, look: Look) {
+    let block = panel(title(state), look);
     let inner = block.inner(area);
     block.render(area, buf);
     if inner.height == 0 {
         return;
     }
+    // One column of eight where there are rows for it, else two of four.
+    let (rows_h, cols) = if inner.height >= 9 { (8, 1) } else { (4, 2) };
     let rows = Rect {
-        height: inner.height.saturating_sub(1).min(8),
+        height: inner.height.saturating_sub(1).min(rows_h),
         ..inner
     };
-    draw_rows(rows, buf, state);
-    if inner.height > 8 {
+    if cols == 1 {
+        draw_rows(rows, buf, state, 0..8);
+    } else {
+        let [a, b] = Layout::horizontal([Constraint::Ratio(1, 2), Constraint::Ratio(1, 2)])
+            .spacing(2)
+            .areas(rows);
+        draw_rows(a, buf, state, 0..4);
+        draw_rows(b, buf, state, 4..8);
+    }
+    if inner.height > rows_h {
         let line = Rect {
-            y: inner.y + 8,
+            y: inner.y + rows_h,
             height: 1,
             ..inner
         };
@@ -84,8 +124,8 @@ fn torque_line(state: &AppState) -> Paragraph<'static> {
     Paragraph::new(Line::from(spans))
 }
 
-/// One row per cable (as many as fit in `area`): label, bar, value.
-pub fn draw_rows(area: Rect, buf: &mut Buffer, state: &AppState) {
+/// One row per cable of `cables` (as many as fit in `area`): label, bar, value.
+pub fn draw_rows(area: Rect, buf: &mut Buffer, state: &AppState, cables: std::ops::Range<usize>) {
     if area.width < 16 {
         return;
     }
@@ -94,17 +134,17 @@ pub fn draw_rows(area: Rect, buf: &mut Buffer, state: &AppState) {
     let measured = t.and_then(|t| t.tensions_measured());
     // "C1 L1+ " | bar | " 1234.5" [" m 1234.5"]
     let label_w = 7u16;
-    let value_w = if measured.is_some() && area.width >= 50 {
+    let value_w = if measured.is_some() && area.width >= 34 {
         18
     } else {
         8
     };
     let bar_w = area.width.saturating_sub(label_w + value_w);
-    for c in 0..8usize {
-        if c as u16 >= area.height {
+    for (row, c) in cables.enumerate() {
+        if row as u16 >= area.height {
             break;
         }
-        let y = area.y + c as u16;
+        let y = area.y + row as u16;
         let strand = match r.loop_of(c) {
             Some((k, 0)) => format!("L{}+", k + 1),
             Some((k, _)) => format!("L{}-", k + 1),

@@ -11,21 +11,30 @@ use ratatui::symbols::Marker;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::canvas::{Canvas, Rectangle};
 
-use super::{panel, RenderInto};
+use super::{panel, Look, RenderInto};
 use crate::robot_view::SLICE_N;
 use crate::state::AppState;
 
-pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
+pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState, look: Look) {
     let r = &state.robot;
     let s = &state.slice;
     let title = if s.z.is_finite() {
-        format!(
+        let full = format!(
             " Top view z {:.2} m: {}/{} feasible ({:.1} ms) ",
             s.z,
             s.count,
             SLICE_N * SLICE_N,
             s.compute_s * 1e3
-        )
+        );
+        if full.chars().count() + 2 <= usize::from(area.width) {
+            full
+        } else {
+            format!(
+                " Top view z {:.2} m: {:.0}% feasible ",
+                s.z,
+                100.0 * s.count as f64 / (SLICE_N * SLICE_N) as f64
+            )
+        }
     } else {
         " Top view ".to_string()
     };
@@ -81,7 +90,7 @@ pub fn draw(area: Rect, buf: &mut Buffer, state: &AppState) {
                 ctx.print(p[0], p[1], Line::styled("◆", Style::new().fg(Color::Yellow)));
             }
         });
-    let block = panel(title);
+    let block = panel(title, look);
     let inner = block.inner(area);
     block.render_into(area, buf);
     canvas.render_into(inner, buf);

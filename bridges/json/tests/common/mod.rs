@@ -149,6 +149,10 @@ pub fn example(name: &str) -> Value {
             workspace_min: [0.0; 3],
             workspace_max: [4.0, 3.5, 3.0],
             exit_points: [[0.0, 0.0, 3.0]; 8],
+            trajectories: vec![cdpr_json::TrajectoryInfo {
+                name: "trajectory1".into(),
+                duration_s: 20.0,
+            }],
         }),
         "ErrorReply" => value(&ErrorReply::from(&decode::<HoldCommand>(b"{}").unwrap_err())),
         "PlayerRequest" => json!({"action": "seek", "seconds": 2.5, "rate": 1.0}),

@@ -8,8 +8,8 @@ use std::sync::mpsc::Receiver;
 use std::time::Duration;
 
 use cdpr_json::BridgeCounters;
-use cdpr_msgs::{OperatorCommand, Telemetry, Truth};
-use cdpr_rt::ipc::{ClientPorts, IpcNode, TruthPort};
+use cdpr_msgs::{DriveFeedback, OperatorCommand, Telemetry, Truth};
+use cdpr_rt::ipc::{ClientPorts, FeedbackPort, IpcNode, TruthPort};
 
 use super::BridgeError;
 use crate::hub::Hub;
@@ -18,7 +18,7 @@ use crate::hub::Hub;
 pub(super) fn run(
     hub: &Hub,
     node: &IpcNode,
-    (ports, truth): (&ClientPorts, &TruthPort),
+    (ports, truth, feedback): (&ClientPorts, &TruthPort, &FeedbackPort),
     kicked: &Receiver<()>,
     cycle: Duration,
     stop: &AtomicBool,
@@ -26,6 +26,7 @@ pub(super) fn run(
     let mut latest: Option<Telemetry> = None;
     let mut outgoing: Vec<OperatorCommand> = Vec::with_capacity(64);
     let mut newest_truth: Option<Truth> = None;
+    let mut newest_feedback: Option<DriveFeedback> = None;
     let mut events = Vec::new();
     loop {
         let now = hub.now_ns();
@@ -33,6 +34,7 @@ pub(super) fn run(
         while let Some(t) = truth.receive()? {
             newest_truth = Some(t);
         }
+        feedback.receive_newest(&mut newest_feedback)?;
         while let Some(e) = ports.receive_event()? {
             events.push(e);
         }
@@ -54,7 +56,9 @@ pub(super) fn run(
             hub.egress().forward(&e);
         }
         if let Some(t) = fresh_sample {
-            hub.egress().offer_telemetry(now, t, &mut newest_truth);
+            if hub.egress().offer_telemetry(now, t, &mut newest_truth) {
+                hub.egress().offer_feedback(&mut newest_feedback);
+            }
         }
         // Sleep until the next cycle or the next command, whichever is first; then ask
         // iceoryx2 (without waiting) whether SIGINT/SIGTERM arrived.

@@ -258,6 +258,7 @@ mod tests {
         ev.field[..4].copy_from_slice(b"mode");
         let core = Announcement {
             event: ev,
+            origin: crate::egress::Origin::Core,
             field: None,
             message: None,
         };

@@ -49,6 +49,10 @@ fn hub() -> (Hub, Arc<Recorder>, Receiver<()>) {
         toml: String::new(),
         limits: tick.command_limits,
         min_margin: tick.safety.min_margin,
+        trajectories: vec![cdpr_json::TrajectoryInfo {
+            name: "trajectory2".into(),
+            duration_s: 12.0,
+        }],
     };
     let rec = Arc::new(Recorder::default());
     let egress = Egress::new(vec![rec.clone() as Arc<dyn Sink>], 100.0);
