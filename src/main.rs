@@ -51,6 +51,8 @@ enum Command {
     Player(cmd::player::PlayerArgs),
     /// Re-run the core's tick on a recording's commands and feedback; compare setpoints.
     Replay(cmd::replay::ReplayArgs),
+    /// The robot as a URDF (what the ROS 2 node publishes on robot_description).
+    Urdf(cmd::urdf::UrdfArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -73,6 +75,7 @@ fn main() -> std::process::ExitCode {
         Command::Play(a) => cmd::play::run(a),
         Command::Player(a) => cmd::player::run(a),
         Command::Replay(a) => cmd::replay::run(a),
+        Command::Urdf(a) => cmd::urdf::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -13,54 +13,17 @@ mod support;
 use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
 use std::process::{Command, Stdio};
-use support::{temp_dir, wait_for, Proc};
-
-fn python_has(modules: &str) -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", &format!("import {modules}")])
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
-    if !ok {
-        assert!(
-            std::env::var_os("CDPR_REQUIRE_PYTHON").is_none(),
-            "CDPR_REQUIRE_PYTHON is set but `import {modules}` fails: pip install websockets protobuf"
-        );
-        eprintln!("skipping: `import {modules}` failed (pip install websockets protobuf)");
-    }
-    ok
-}
+use support::{python_has, temp_dir, up_headless};
 
 #[test]
 fn a_foxglove_client_sees_the_robot_live_and_as_it_really_moves() {
-    if !python_has("websockets, google.protobuf") {
+    if !python_has("websockets, google.protobuf", "websockets protobuf") {
         return;
     }
     let dir = temp_dir("foxglove-live");
     let ep = "tcp/127.0.0.1:17851";
     let fox = "127.0.0.1:17852";
-    let ice = cdpr_testing::isolated_config("foxglove-live").unwrap();
-    let prefix = ice.global.prefix.to_string();
-    let logs = dir.join("children");
-    let mut up = Proc::spawn(
-        "up",
-        &[
-            "up",
-            "--headless",
-            "-l",
-            ep,
-            "--foxglove",
-            fox,
-            "--iceoryx-prefix",
-            &prefix,
-            "--log-dir",
-            logs.to_str().unwrap(),
-        ],
-        &dir,
-    );
-    wait_for("`cdpr up` to say where to connect", || {
-        up.log().contains("Ctrl-C stops everything").then_some(())
-    });
+    let mut up = up_headless("foxglove-live", ep, &["--foxglove", fox], &dir);
     assert!(up.log().contains(&format!("ws://{fox}")), "{}", up.log());
 
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/foxglove_client.py");

@@ -40,6 +40,66 @@ pub struct BridgeArgs {
     /// unauthenticated: read docs/security.md first. Port 0 takes any free port.
     #[arg(long, value_name = "ADDR:PORT", num_args = 0..=1, default_missing_value = cdpr_foxglove::DEFAULT_ADDR)]
     pub foxglove: Option<String>,
+    #[command(flatten)]
+    pub ros2: Ros2Args,
+}
+
+/// The ROS 2 node (`--ros2`), shared by `cdpr bridge` and `cdpr up`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Ros2Args {
+    /// Also be a ROS 2 node `cdpr_<robot>` on the bridge's Zenoh session, in rmw_zenoh's
+    /// wire format (ROS 2 Jazzy with RMW_IMPLEMENTATION=rmw_zenoh_cpp): joint_states,
+    /// /tf, robot_description, cables, diagnostics; cmd_vel in; Trigger services for
+    /// control and e-stop. See docs/ros2.md.
+    #[arg(long)]
+    pub ros2: bool,
+    /// ROS_DOMAIN_ID of the node.
+    #[arg(long, value_name = "N", default_value_t = 0, requires = "ros2")]
+    pub ros_domain: u32,
+    /// Namespace of the node's topics and services (default: /cdpr/<robot>).
+    #[arg(long, value_name = "NS", requires = "ros2")]
+    pub ros_namespace: Option<String>,
+    /// What a twist's `angular` drives: the sphere's rate (default) or the plate's.
+    #[arg(long, value_name = "WHAT", default_value = "sphere", value_parser = ["sphere", "plate"], requires = "ros2")]
+    pub ros_angular: String,
+}
+
+impl Ros2Args {
+    /// The node's settings, checked.
+    pub fn config(&self, robot: &str) -> Result<Option<cdpr_ros2::Ros2Config>> {
+        if !self.ros2 {
+            return Ok(None);
+        }
+        let ns = self
+            .ros_namespace
+            .clone()
+            .unwrap_or_else(|| format!("/cdpr/{robot}"));
+        let node = cdpr_ros2::graph::NodeName::new(self.ros_domain, &ns, &format!("cdpr_{robot}"))
+            .context("--ros2")?;
+        let angular = if self.ros_angular == "plate" {
+            cdpr_ros2::AngularMapping::Plate
+        } else {
+            cdpr_ros2::AngularMapping::Sphere
+        };
+        Ok(Some(cdpr_ros2::Ros2Config { node, angular }))
+    }
+
+    /// The same flags for a child `cdpr bridge`.
+    pub fn to_args(&self) -> Vec<String> {
+        if !self.ros2 {
+            return vec![];
+        }
+        let mut v = vec![
+            "--ros2".into(),
+            "--ros-domain".into(),
+            self.ros_domain.to_string(),
+        ];
+        if let Some(ns) = &self.ros_namespace {
+            v.extend(["--ros-namespace".into(), ns.clone()]);
+        }
+        v.extend(["--ros-angular".into(), self.ros_angular.clone()]);
+        v
+    }
 }
 
 impl BridgeArgs {
@@ -103,6 +163,16 @@ pub fn run(a: BridgeArgs) -> Result<()> {
         }
         None => None,
     };
+    if let Some(cfg) = a.ros2.config(&name)? {
+        eprintln!(
+            "cdpr bridge: ROS 2 node {}/cdpr_{name} on domain {} (rmw_zenoh; docs/ros2.md)",
+            cfg.node.namespace().trim_end_matches('/'),
+            cfg.node.domain()
+        );
+        front_ends
+            .on_session
+            .push(Box::new(cdpr_ros2::Ros2FrontEnd::new(&robot, &name, cfg)));
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let trajectories = crate::cmd::core::trajectories_from(a.trajectories.as_deref())?
         .iter()

@@ -20,4 +20,5 @@ pub mod simulate;
 pub mod teleop;
 pub mod tui;
 pub mod up;
+pub mod urdf;
 pub mod workspace;

@@ -55,6 +55,8 @@ pub struct UpArgs {
     /// --foxglove`); bare `--foxglove` binds 127.0.0.1:8765, this machine only.
     #[arg(long, value_name = "ADDR:PORT", num_args = 0..=1, default_missing_value = cdpr_foxglove::DEFAULT_ADDR)]
     pub foxglove: Option<String>,
+    #[command(flatten)]
+    pub ros2: crate::cmd::bridge::Ros2Args,
     /// Where the children's logs go (default: a new directory under the system temp dir).
     #[arg(long, value_name = "DIR")]
     pub log_dir: Option<PathBuf>,
@@ -91,6 +93,7 @@ impl System {
         if let Some(addr) = &a.foxglove {
             bridge.extend(["--foxglove".into(), addr.clone()]);
         }
+        bridge.extend(a.ros2.to_args());
         // The bridge lists the core's trajectories (`cdpr teleop trajectories`).
         if let Some(d) = &a.trajectories {
             bridge.extend(["--trajectories".into(), d.display().to_string()]);
@@ -365,6 +368,7 @@ pub fn run(a: UpArgs) -> Result<()> {
         cdpr_foxglove::live::parse_addr(addr).context("--foxglove")?;
     }
     let robot = a.config.load()?;
+    a.ros2.config(&robot.name)?;
     let names = cdpr_rt::msgs::ServiceNames::new(&robot.name)?;
     // The prefix is shared with `cdpr tui` run from another terminal unless one is given.
     let prefix = a
@@ -401,6 +405,12 @@ pub fn run(a: UpArgs) -> Result<()> {
         }
         if let Some(addr) = &a.foxglove {
             println!("  3-D view: Foxglove app → Open connection → Foxglove WebSocket → ws://{addr}");
+        }
+        if a.ros2.ros2 {
+            println!(
+                "  ROS 2:    node cdpr_{} (rmw_zenoh, domain {}): ros2 topic list; see docs/ros2.md",
+                robot.name, a.ros2.ros_domain
+            );
         }
         println!("  logs:     {}", sys.log_dir.display());
         println!("  Ctrl-C stops everything.");

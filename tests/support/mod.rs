@@ -188,3 +188,37 @@ pub fn channel<'a>(info: &'a serde_json::Value, robot: &str, stream: &str) -> &'
 
 pub mod operator;
 pub mod truth;
+
+/// Whether `python3` can `import modules`; if not, the test is skipped (with `pip` as the
+/// hint), unless CDPR_REQUIRE_PYTHON is set (CI), where it fails.
+pub fn python_has(modules: &str, pip: &str) -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", &format!("import {modules}")])
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    if !ok {
+        assert!(
+            std::env::var_os("CDPR_REQUIRE_PYTHON").is_none(),
+            "CDPR_REQUIRE_PYTHON is set but `import {modules}` fails: pip install {pip}"
+        );
+        eprintln!("skipping: `import {modules}` failed (pip install {pip})");
+    }
+    ok
+}
+
+/// `cdpr up --headless -l ep EXTRA…` on an isolated iceoryx2 prefix (named `tag`), its
+/// children's logs under `dir`, once it says it is up.
+pub fn up_headless(tag: &str, ep: &str, extra: &[&str], dir: &Path) -> Proc {
+    let ice = cdpr_testing::isolated_config(tag).unwrap();
+    let prefix = ice.global.prefix.to_string();
+    let logs = dir.join("children");
+    let mut args = vec!["up", "--headless", "-l", ep];
+    args.extend_from_slice(extra);
+    args.extend(["--iceoryx-prefix", &prefix, "--log-dir", logs.to_str().unwrap()]);
+    let up = Proc::spawn("up", &args, dir);
+    wait_for("`cdpr up` to start", || {
+        up.log().contains("Ctrl-C stops everything").then_some(())
+    });
+    up
+}

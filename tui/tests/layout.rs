@@ -163,3 +163,21 @@ fn compact_top_view_has_room_for_the_plate() {
         text(&backend)
     );
 }
+
+/// At 80 × 24 an event too long for its panel goes on below, indented: its reason and who
+/// caused it stay readable (they used to be cut: `stopping→stopped (…`).
+#[test]
+fn a_long_event_wraps_rather_than_being_cut_at_80x24() {
+    let mut s = busy_console();
+    let mut e = Event::new(EventKind::SafetyChanged, Reason::OperatorRequest, 9, 3);
+    e.previous_safety_state = cdpr_msgs::SafetyState::Stopping.code();
+    e.safety_state = cdpr_msgs::SafetyState::Stopped.code();
+    e.set_source("operator_7").unwrap();
+    s.on_event(&e);
+    let t = screen(&s, 80, 24);
+    // Words wrap whole, so each is on one row (not necessarily the same one).
+    for n in ["stopping→stopped", "(operator_request)", "operator_7"] {
+        assert!(t.contains(n), "missing {n:?} in\n{t}");
+    }
+    assert!(!t.contains('…'), "a cut line in\n{t}");
+}

@@ -13,9 +13,10 @@
 //! floor, omni-wheel width) is an assumption of the drawing only, named where it is used;
 //! none of them enters the model.
 
-use cdpr_model::geometry::rotation::{matrix_of, quaternion_of};
+use cdpr_model::geometry::rotation::{matrix_of, quaternion_of, z_onto};
 use cdpr_model::{Matrix3, Robot, Vector3, N_CABLES};
 use cdpr_msgs::Telemetry;
+pub use cdpr_zenoh::view::{plate_pose, shown_tensions, CableState, TensionScale};
 use foxglove::schemas::{
     line_primitive, ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, Duration, FrameTransform,
     KeyValuePair, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive,
@@ -48,77 +49,10 @@ const WHEEL_WIDTH: f64 = 0.02;
 const CABLE_PX: f64 = 3.0;
 const CABLE_LIMIT_PX: f64 = 6.0;
 
-/// What a cable's tension means for the operator.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum CableState {
-    /// Below the lower bound `t_min`: the cable cannot be relied on to hold (drawn grey).
-    Slack,
-    /// Within the bounds (drawn on the blue → green → orange scale).
-    Taut,
-    /// Within the config's tension margin of `t_max`, or above it (drawn red and thick).
-    NearLimit,
-}
-
-impl CableState {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            CableState::Slack => "slack",
-            CableState::Taut => "taut",
-            CableState::NearLimit => "near limit",
-        }
-    }
-}
-
-/// The colour scale of cable tensions: `t_min` blue, mid-range green, `t_max` orange;
-/// slack grey, near the limit red.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TensionScale {
-    pub t_min: f64,
-    pub t_max: f64,
-    /// From this tension on a cable is near its limit: `t_max` less the config's tension
-    /// margin, or less 10 % of the range if the margin is smaller.
-    pub near_limit: f64,
-}
-
-impl TensionScale {
-    pub fn of(robot: &Robot) -> Self {
-        let range = robot.t_max - robot.t_min;
-        Self {
-            t_min: robot.t_min,
-            t_max: robot.t_max,
-            near_limit: robot.t_max - robot.t_margin.max(0.1 * range),
-        }
-    }
-
-    /// The state of a cable at tension `t` (a NaN tension is slack: nothing can be said of it).
-    pub fn state(&self, t: f64) -> CableState {
-        if t.is_nan() || t < self.t_min {
-            CableState::Slack
-        } else if t >= self.near_limit {
-            CableState::NearLimit
-        } else {
-            CableState::Taut
-        }
-    }
-
-    /// The colour of tension `t`.
-    pub fn color(&self, t: f64) -> Color {
-        match self.state(t) {
-            CableState::Slack => rgba(0.55, 0.55, 0.55, 1.0),
-            CableState::NearLimit => rgba(0.95, 0.1, 0.1, 1.0),
-            CableState::Taut => {
-                let f = ((t - self.t_min) / (self.near_limit - self.t_min)).clamp(0.0, 1.0);
-                // blue (0) -> green (0.5) -> orange (1)
-                if f < 0.5 {
-                    let u = f / 0.5;
-                    rgba(0.15 * (1.0 - u), 0.35 + 0.45 * u, 0.95 * (1.0 - u) + 0.2 * u, 1.0)
-                } else {
-                    let u = (f - 0.5) / 0.5;
-                    rgba(0.95 * u, 0.8 - 0.25 * u, 0.2 * (1.0 - u), 1.0)
-                }
-            }
-        }
-    }
+/// Foxglove's colour of tension `t` on the shared scale.
+fn color(s: &TensionScale, t: f64) -> Color {
+    let [r, g, b, a] = s.rgba(t);
+    rgba(r, g, b, a)
 }
 
 fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
@@ -163,19 +97,6 @@ fn pose(p: &Vector3, r: &Matrix3) -> Pose {
     }
 }
 
-/// A rotation taking the z axis onto `axis` (any one; cylinders are symmetric about z).
-fn z_onto(axis: &Vector3) -> Matrix3 {
-    let z = axis.normalize();
-    let helper = if z.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let x = helper.cross(&z).normalize();
-    let y = z.cross(&x);
-    Matrix3::from_columns(&[x, y, z])
-}
-
 fn entity(frame: &str, id: &str, ns: u64, frame_locked: bool) -> SceneEntity {
     SceneEntity {
         timestamp: Some(timestamp(ns)),
@@ -195,24 +116,6 @@ fn text(at: &Vector3, s: String, color: Color, px: f64) -> TextPrimitive {
         scale_invariant: true,
         color: Some(color),
         text: s,
-    }
-}
-
-/// The plate pose a sample shows: the estimate when valid, else the commanded pose.
-pub fn plate_pose(t: &Telemetry) -> (Vector3, [f64; 4]) {
-    if t.has(Telemetry::ESTIMATE_VALID) {
-        (Vector3::from(t.estimated_position), t.estimated_orientation)
-    } else {
-        (Vector3::from(t.commanded_position), t.commanded_orientation)
-    }
-}
-
-/// The tensions a sample shows: measured when the drive reports them, else commanded.
-pub fn shown_tensions(t: &Telemetry) -> (&[f64; N_CABLES], &'static str) {
-    if t.has(Telemetry::TENSIONS_MEASURED_VALID) {
-        (&t.tensions_measured, "measured")
-    } else {
-        (&t.tensions, "commanded")
     }
 }
 
@@ -275,7 +178,7 @@ impl SceneBuilder {
                 let b = p + r * self.robot.b[i];
                 let ti = tensions[i];
                 let state = self.scale.state(ti);
-                let color = self.scale.color(ti);
+                let color = color(&self.scale, ti);
                 let mut e = entity(WORLD, &cable_id(i), ns, false);
                 e.lines.push(LinePrimitive {
                     r#type: line_primitive::Type::LineStrip as i32,
@@ -428,15 +331,15 @@ impl SceneBuilder {
         let mut e = entity(WORLD, "tension-scale", ns, false);
         let at = Vector3::new(self.robot.workspace_min.x, self.robot.workspace_min.y, 0.05);
         let lines = [
-            (format!("slack < {:.0} N", s.t_min), s.color(s.t_min - 1.0)),
-            (format!("{:.0} N", s.t_min), s.color(s.t_min)),
+            (format!("slack < {:.0} N", s.t_min), color(s, s.t_min - 1.0)),
+            (format!("{:.0} N", s.t_min), color(s, s.t_min)),
             (
                 format!("{:.0} N", (s.t_min + s.near_limit) / 2.0),
-                s.color((s.t_min + s.near_limit) / 2.0),
+                color(s, (s.t_min + s.near_limit) / 2.0),
             ),
             (
                 format!("near limit >= {:.0} N (max {:.0})", s.near_limit, s.t_max),
-                s.color(s.t_max),
+                color(s, s.t_max),
             ),
         ];
         for (k, (label, color)) in lines.into_iter().enumerate() {

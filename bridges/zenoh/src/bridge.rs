@@ -102,12 +102,14 @@ fn first_sequence() -> u32 {
         .unwrap_or(0)
 }
 
-/// The front-ends the bridge serves: the Zenoh JSON API on `zenoh` (always), and any more
+/// The front-ends the bridge serves: the Zenoh JSON API on `zenoh` (always), any more
 /// outbound [`Sink`]s beside it (the Foxglove live view), which receive the same decimated
-/// telemetry and numbered events.
+/// telemetry and numbered events, and front-ends that speak on the bridge's own Zenoh
+/// session ([`SessionFrontEnd`]: the ROS 2 node).
 pub struct FrontEnds {
     pub zenoh: zenoh::Config,
     pub sinks: Vec<Arc<dyn Sink>>,
+    pub on_session: Vec<Box<dyn SessionFrontEnd>>,
 }
 
 impl FrontEnds {
@@ -116,8 +118,26 @@ impl FrontEnds {
         Self {
             zenoh: config,
             sinks: Vec::new(),
+            on_session: Vec::new(),
         }
     }
+}
+
+/// A front-end on the bridge's own Zenoh session (one process, one session: a ROS 2 node
+/// beside the JSON API, no second bridge). Started in two steps because the egress's sinks
+/// are fixed before the hub exists: [`SessionFrontEnd::sink`] first, then
+/// [`SessionFrontEnd::declare`] with the hub.
+pub trait SessionFrontEnd: Send {
+    /// Its outbound half, if any, declared on `session`.
+    fn sink(&mut self, session: &zenoh::Session) -> Result<Option<Arc<dyn Sink>>, DeclareError>;
+
+    /// Its inbound half, handing everything to `hub`. What it returns lives as long as the
+    /// bridge runs; dropping it undeclares the front-end.
+    fn declare(
+        self: Box<Self>,
+        session: &zenoh::Session,
+        hub: &Arc<Hub>,
+    ) -> Result<Box<dyn std::any::Any + Send>, DeclareError>;
 }
 
 /// The robot the bridge serves.
@@ -162,10 +182,18 @@ pub fn run_bridge(
     let ingress = Ingress::new(tick.command_limits, options.lease, first_sequence());
     let mut sinks: Vec<Arc<dyn Sink>> = vec![Arc::new(ZenohJson::new(session.clone(), &keys))];
     sinks.extend(front_ends.sinks);
+    let mut on_session = front_ends.on_session;
+    for f in &mut on_session {
+        sinks.extend(f.sink(&session)?);
+    }
     let egress = Egress::new(sinks, options.state_rate_hz);
     let (kick, kicked) = sync_channel::<()>(1);
     let hub = Arc::new(Hub::new(info, ingress, egress, kick, options.core_timeout));
     let _api = zenoh_json::declare(&session, &keys, &hub)?;
+    let _more = on_session
+        .into_iter()
+        .map(|f| f.declare(&session, &hub))
+        .collect::<Result<Vec<_>, _>>()?;
 
     tracing::info!(
         robot = keys.robot(),

@@ -191,6 +191,13 @@ impl Hub {
         d.reply
     }
 
+    /// A sign of life from the holder's session, for a front-end without a renew of its
+    /// own: extends the lease unless a watchdog stop awaits an explicit renew.
+    pub fn keep_alive(&self, operator: SourceId, token: Option<&ControlToken>) -> bool {
+        let now = self.now_ns();
+        self.lock().ingress.keep_alive(operator, token, now)
+    }
+
     /// An operator's presence (a liveliness token) appeared: it may acquire control.
     pub fn operator_present(&self, operator: SourceId) {
         tracing::info!(operator = operator.as_str(), "operator present");

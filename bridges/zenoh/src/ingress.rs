@@ -337,6 +337,11 @@ impl Ingress {
         d
     }
 
+    /// A sign of life from the holder's session ([`Arbiter::keep_alive`]).
+    pub fn keep_alive(&mut self, operator: SourceId, token: Option<&ControlToken>, now_ns: u64) -> bool {
+        self.arbiter.keep_alive(now_ns, operator, token)
+    }
+
     /// An operator's liveliness token appeared.
     pub fn operator_present(&mut self, operator: SourceId) {
         self.arbiter.operator_present(operator);

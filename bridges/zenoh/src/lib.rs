@@ -15,6 +15,7 @@
 //! - [`ingress`] (with [`arbiter`], pure): every rule about who may command the robot and
 //!   what happens to a command, tested without any session.
 //! - [`egress`]: the one decimated fan-out of telemetry and numbered events.
+//! - [`view`]: what every front-end shows of a sample (plate pose, tensions, their colours).
 //! - [`source`] and [`command`]: the validated types ([`source::SourceId`] checked once at
 //!   the edge).
 
@@ -30,9 +31,10 @@ pub mod ingress;
 pub mod keys;
 pub mod source;
 pub mod token;
+pub mod view;
 pub mod zconfig;
 
-pub use bridge::{run_bridge, BridgeError, BridgeOptions, FrontEnds, Served};
+pub use bridge::{run_bridge, BridgeError, BridgeOptions, FrontEnds, Served, SessionFrontEnd};
 pub use client::{Client, ClientError, ControlGuard};
 pub use keys::Keys;
 pub use source::SourceId;

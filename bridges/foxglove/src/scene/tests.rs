@@ -76,32 +76,6 @@ proptest! {
 }
 
 #[test]
-fn tension_states_and_colours_follow_the_bounds() {
-    let robot = robot();
-    let s = TensionScale::of(&robot);
-    assert!(s.t_min < s.near_limit && s.near_limit < s.t_max);
-    assert_eq!(s.state(s.t_min - 0.1), CableState::Slack);
-    assert_eq!(s.state(f64::NAN), CableState::Slack);
-    assert_eq!(s.state(s.t_min), CableState::Taut);
-    assert_eq!(s.state(s.near_limit), CableState::NearLimit);
-    assert_eq!(s.state(s.t_max + 5.0), CableState::NearLimit);
-    // Along the taut range the colour goes from blue to orange, continuously.
-    let lo = s.color(s.t_min);
-    let hi = s.color(s.near_limit - 1e-9);
-    assert!(lo.b > lo.r && hi.r > hi.b, "{lo:?} {hi:?}");
-    let mut prev = lo;
-    for k in 1..=100 {
-        let c = s.color(s.t_min + (s.near_limit - s.t_min - 1e-9) * k as f64 / 100.0);
-        let jump = (c.r - prev.r).abs() + (c.g - prev.g).abs() + (c.b - prev.b).abs();
-        assert!(jump < 0.1, "colour jumps at step {k}: {prev:?} -> {c:?}");
-        prev = c;
-    }
-    // Slack and near-limit are set apart from every taut colour.
-    assert_ne!(s.color(s.t_min - 1.0), s.color(s.t_min));
-    assert_eq!(s.color(s.t_max), rgba(0.95, 0.1, 0.1, 1.0));
-}
-
-#[test]
 fn a_cable_label_says_its_tension_and_when_it_is_slack_or_near_its_limit() {
     let robot = robot();
     let b = SceneBuilder::new(&robot);

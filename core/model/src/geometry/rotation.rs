@@ -26,6 +26,20 @@ pub fn rot_z(a: f64) -> Matrix3 {
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
+/// A rotation taking the z axis onto `axis` (any one: the drawings that use it, cylinders
+/// and wheels, are symmetric about their axis).
+pub fn z_onto(axis: &Vector3) -> Matrix3 {
+    let z = axis.normalize();
+    let helper = if z.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let x = helper.cross(&z).normalize();
+    let y = z.cross(&x);
+    Matrix3::from_columns(&[x, y, z])
+}
+
 /// ZYX Euler angles `[roll, pitch, yaw]` of `r` (inverse of [`rot_rpy`] for |pitch| < 90 deg).
 ///
 /// Near gimbal lock (|pitch| = 90 deg) roll and yaw are not separable; we put all of it
