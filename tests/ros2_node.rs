@@ -232,3 +232,24 @@ fn a_ros2_node_sees_drives_and_is_refused_like_any_operator() {
     );
     assert!(up.stop("INT"), "cdpr up did not exit cleanly:\n{}", up.log());
 }
+
+/// examples/ros2/cdpr_teleop_relay.py (what lets an unchanged teleop_twist_joy drive the
+/// robot): its decisions, without ROS (tests/ros2/relay_test.py).
+#[test]
+fn the_teleop_relay_takes_control_as_documented() {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/ros2/relay_test.py");
+    let out = match Command::new("python3").arg(&script).output() {
+        Ok(o) => o,
+        Err(e) if std::env::var_os("CDPR_REQUIRE_PYTHON").is_none() => {
+            eprintln!("skipped: no python3 ({e})");
+            return;
+        }
+        Err(e) => panic!("python3: {e}"),
+    };
+    assert!(
+        out.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
