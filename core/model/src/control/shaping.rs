@@ -75,16 +75,26 @@ impl Shaper {
         self.velocity.norm() < 1e-12 && self.sphere_rate.norm() < 1e-12
     }
 
-    fn integrate(&mut self, v_new: Vector3, dt: f64) {
-        // Trapezoidal: the position follows the velocity ramp exactly for constant acceleration.
-        self.position += (self.velocity + v_new) * (0.5 * dt);
+    /// Moves over one tick whose velocity ramps at `a` from the current value to `v_new`
+    /// and then holds it. When the ramp ends inside the tick (a stop, or reaching the
+    /// commanded speed), the position follows the ramp for its duration only: exact for
+    /// constant acceleration. A trapezoid over the whole tick would carry a stopping plate
+    /// up to `v·dt/2` past the point where it stops, instead of `v²/2a`; on a late tick that
+    /// overshot the braking distance the workspace brake had left, into the hard clamp.
+    fn integrate(&mut self, v_new: Vector3, dt: f64, a: f64) {
+        let ramp = if a > 0.0 {
+            ((v_new - self.velocity).norm() / a).min(dt)
+        } else {
+            dt
+        };
+        self.position += (self.velocity + v_new) * (0.5 * ramp) + v_new * (dt - ramp);
         self.velocity = v_new;
     }
 
     /// Velocity teleoperation: plate velocity `v` (m/s) and sphere rate `w` (rad/s), both F0.
     pub fn velocity(&mut self, v: &Vector3, w: &Vector3, dt: f64, lim: &ShapeLimits) {
         let v_new = approach(&self.velocity, &clamp_norm(v, lim.v_max), lim.a_max * dt);
-        self.integrate(v_new, dt);
+        self.integrate(v_new, dt, lim.a_max);
         self.sphere_rate = approach(&self.sphere_rate, &clamp_norm(w, lim.w_max), lim.alpha_max * dt);
     }
 
@@ -133,6 +143,31 @@ mod tests {
     use proptest::prelude::*;
 
     const DT: f64 = 1e-3;
+
+    /// A stop that ends inside a (late) tick covers the braking distance `v²/2a`, not
+    /// `v·dt/2`: what the workspace brake's look-ahead counts on.
+    #[test]
+    fn a_stop_ending_inside_a_long_tick_stops_where_braking_would() {
+        let lim = ShapeLimits::default();
+        for (v, dt) in [(0.01, 0.1), (0.05, 0.2), (0.3, 0.5)] {
+            let mut s = Shaper::at(Vector3::zeros());
+            s.velocity = Vector3::new(v, 0.0, 0.0);
+            s.stop(dt, &lim);
+            assert_eq!(s.velocity, Vector3::zeros());
+            let want = v * v / (2.0 * lim.a_max);
+            assert!(
+                (s.position.x - want).abs() < 1e-12,
+                "v {v} dt {dt}: {} m, braking {want} m",
+                s.position.x
+            );
+        }
+        // Reaching the commanded speed inside the tick, then cruising at it.
+        let mut s = Shaper::at(Vector3::zeros());
+        s.velocity(&Vector3::new(0.1, 0.0, 0.0), &Vector3::zeros(), 0.5, &lim);
+        let ramp = 0.1 / lim.a_max;
+        let want = 0.05 * ramp + 0.1 * (0.5 - ramp);
+        assert!((s.position.x - want).abs() < 1e-12, "{} vs {want}", s.position.x);
+    }
 
     proptest! {
         /// Whatever is asked, speed and acceleration stay within the limits.
