@@ -17,6 +17,7 @@ use cdpr_model::geometry::rotation::{matrix_of, quaternion_of, z_onto};
 use cdpr_model::{Matrix3, Robot, Vector3, N_CABLES};
 use cdpr_msgs::Telemetry;
 pub use cdpr_zenoh::view::{plate_pose, shown_tensions, CableState, TensionScale};
+use cdpr_zenoh::view::{Drawing, POST_SECTION, PULLEY_DIAMETER, WHEEL_WIDTH};
 use foxglove::schemas::{
     line_primitive, ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, Duration, FrameTransform,
     KeyValuePair, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive,
@@ -33,18 +34,6 @@ pub fn cable_id(i: usize) -> String {
     format!("cable-{}", i + 1)
 }
 
-/// Drawing assumption: the frame's posts are 40 mm square tubes.
-const POST_SECTION: f64 = 0.04;
-/// Drawing assumption: a pulley drawn as a 60 mm ball at its exit point.
-const PULLEY_DIAMETER: f64 = 0.06;
-/// Drawing assumption: the frame's top is 0.1 m above the highest exit point (the default
-/// config puts the upper pulleys 0.1 m below the top).
-const FRAME_TOP_ABOVE_PULLEYS: f64 = 0.1;
-/// Drawing assumption: the plate is at least 10 mm thick (its anchor points' height span,
-/// when larger, sets it).
-const PLATE_MIN_THICKNESS: f64 = 0.01;
-/// Drawing assumption: omni-wheels 20 mm wide.
-const WHEEL_WIDTH: f64 = 0.02;
 /// Cable line width in screen pixels (scale-invariant), and near a limit.
 const CABLE_PX: f64 = 3.0;
 const CABLE_LIMIT_PX: f64 = 6.0;
@@ -231,28 +220,8 @@ impl SceneBuilder {
 
     fn frame(&self, ns: u64) -> SceneEntity {
         let mut e = entity(WORLD, "frame", ns, false);
-        let top = self
-            .robot
-            .exit_points
-            .iter()
-            .map(|a| a.z)
-            .fold(f64::MIN, f64::max)
-            + FRAME_TOP_ABOVE_PULLEYS;
-        // One post per distinct (x, y) of the exit points, in order around their centroid.
-        let mut corners: Vec<(f64, f64)> = Vec::new();
-        for a in &self.robot.exit_points {
-            if !corners
-                .iter()
-                .any(|c| (c.0 - a.x).abs() < 1e-6 && (c.1 - a.y).abs() < 1e-6)
-            {
-                corners.push((a.x, a.y));
-            }
-        }
-        let n = corners.len() as f64;
-        let (cx, cy) = corners
-            .iter()
-            .fold((0.0, 0.0), |s, c| (s.0 + c.0 / n, s.1 + c.1 / n));
-        corners.sort_by(|a, b| (a.1 - cy).atan2(a.0 - cx).total_cmp(&(b.1 - cy).atan2(b.0 - cx)));
+        let d = Drawing::of(&self.robot);
+        let (top, corners) = (d.frame_top, d.post_corners);
         let grey = rgba(0.6, 0.6, 0.65, 1.0);
         for &(x, y) in &corners {
             e.cubes.push(CubePrimitive {
@@ -351,12 +320,8 @@ impl SceneBuilder {
 
     fn plate(&self, ns: u64) -> SceneEntity {
         let mut e = entity(PLATE, "plate", ns, true);
-        let c = &self.robot.anchor_candidates;
-        let radius = c.iter().map(|b| b.xy().norm()).fold(0.0, f64::max);
-        let (zlo, zhi) = c
-            .iter()
-            .fold((f64::MAX, f64::MIN), |s, b| (s.0.min(b.z), s.1.max(b.z)));
-        let thick = (zhi - zlo).max(PLATE_MIN_THICKNESS);
+        let d = Drawing::of(&self.robot);
+        let (radius, (zlo, zhi), thick) = (d.plate_radius, d.plate_z, d.plate_thickness);
         e.cylinders.push(CylinderPrimitive {
             pose: Some(pose(
                 &Vector3::new(0.0, 0.0, (zlo + zhi) / 2.0),
@@ -374,11 +339,9 @@ impl SceneBuilder {
                 color: Some(rgba(0.9, 0.3, 0.2, 1.0)),
             });
         }
-        let w = &self.robot.wrist;
-        let (rs, ro) = (w.params.sphere_radius, w.params.omniwheel_radius);
+        let ro = self.robot.wrist.params.omniwheel_radius;
         for k in 0..3 {
-            let centre = w.params.center + w.normals[k] * (rs + ro);
-            let axle = w.normals[k].cross(&w.actuation[k]);
+            let (centre, axle) = Drawing::wheel(&self.robot, k);
             e.cylinders.push(CylinderPrimitive {
                 pose: Some(pose(&centre, &z_onto(&axle))),
                 size: Some(v3(&Vector3::new(2.0 * ro, 2.0 * ro, WHEEL_WIDTH))),

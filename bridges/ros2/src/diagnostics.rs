@@ -119,7 +119,7 @@ impl Thread {
                     if Instant::now() >= next {
                         next += DIAGNOSTICS_PERIOD;
                         let s = statuses(&robot, &hub.status(), sink.latest().as_ref());
-                        diagnostic_array(&mut w, Stamp::from_unix_ns(crate::node::unix_ns_now()), &s);
+                        diagnostic_array(&mut w, Stamp::from_unix_ns(crate::node::unix_ns()), &s);
                         sink.put_diagnostics(w.bytes());
                     }
                     // Short sleeps, so that dropping the node does not wait a whole period.

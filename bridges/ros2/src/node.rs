@@ -58,10 +58,6 @@ pub struct Ros2Config {
     pub angular: AngularMapping,
 }
 
-pub(crate) fn unix_ns_now() -> u64 {
-    unix_ns()
-}
-
 pub(crate) fn unix_ns() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)

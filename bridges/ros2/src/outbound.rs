@@ -20,7 +20,7 @@
 use cdpr_model::geometry::rotation::{matrix_of, quaternion_of};
 use cdpr_model::{Matrix3, Robot, Vector3, N_CABLES};
 use cdpr_msgs::{DriveFeedback, Telemetry, N_LOOPS};
-use cdpr_zenoh::view::{plate_pose, shown_tensions, CableState, TensionScale};
+use cdpr_zenoh::view::{plate_pose, shown_tensions, CableState, Drawing, TensionScale};
 
 use crate::cdr::CdrWriter;
 use crate::msgs::{self, LineMarker, Stamp, Transform};
@@ -215,7 +215,7 @@ impl Outbound {
         let robot = &self.robot;
         let exits: Vec<String> = (0..N_CABLES).map(urdf::exit_link).collect();
         let anchors: Vec<String> = (0..N_CABLES).map(urdf::anchor_link).collect();
-        let wheels: Vec<String> = (0..N_LOOPS).map(|k| format!("wheel_{}", k + 1)).collect();
+        let wheels: Vec<String> = (0..N_LOOPS).map(urdf::wheel_link).collect();
         let fixed = |parent, child, at: Vector3| Transform {
             stamp,
             parent,
@@ -229,11 +229,10 @@ impl Outbound {
             all.push(fixed(urdf::PLATE, &anchors[i], robot.b[i]));
         }
         all.push(fixed(urdf::PLATE, urdf::WRIST, robot.wrist.params.center));
-        let w = &robot.wrist;
-        for (n, wheel) in w.normals.iter().zip(&wheels) {
+        for (k, wheel) in wheels.iter().enumerate() {
             // The wheels' own rotation is left out (a continuous joint at angle 0): the
             // turning that matters to an operator is the sphere's, on `/tf`.
-            let at = n * (w.params.sphere_radius + w.params.omniwheel_radius);
+            let at = Drawing::wheel(robot, k).0 - robot.wrist.params.center;
             all.push(fixed(urdf::WRIST, wheel, at));
         }
         msgs::tf_message(&mut self.w, &all);

@@ -27,17 +27,7 @@ use std::fmt::Write as _;
 
 use cdpr_model::geometry::rotation::{rpy_of, z_onto};
 use cdpr_model::{Matrix3, Robot, Vector3, N_CABLES};
-
-/// Drawing assumption: 40 mm square posts.
-const POST_SECTION: f64 = 0.04;
-/// Drawing assumption: the posts end 0.1 m above the highest exit point.
-const FRAME_TOP_ABOVE_PULLEYS: f64 = 0.1;
-/// Drawing assumption: a pulley is a 60 mm ball at its exit point.
-const PULLEY_DIAMETER: f64 = 0.06;
-/// Drawing assumption: the plate is at least 10 mm thick.
-const PLATE_MIN_THICKNESS: f64 = 0.01;
-/// Drawing assumption: omni-wheels 20 mm wide.
-const WHEEL_WIDTH: f64 = 0.02;
+use cdpr_zenoh::view::{Drawing, POST_SECTION, PULLEY_DIAMETER, WHEEL_WIDTH};
 
 /// Link names other modules refer to (the `/tf` frames).
 pub const WORLD: &str = "world";
@@ -56,23 +46,14 @@ pub fn anchor_link(i: usize) -> String {
     format!("anchor_{}", i + 1)
 }
 
+/// `wheel_<k>` (1-based), omni-wheel k's link.
+pub fn wheel_link(k: usize) -> String {
+    format!("wheel_{}", k + 1)
+}
+
 /// `wheel_<k>_joint` (1-based), omni-wheel k's joint (named in `joint_states`).
 pub fn wheel_joint(k: usize) -> String {
     format!("wheel_{}_joint", k + 1)
-}
-
-/// The corners of the frame: one per distinct (x, y) of the exit points.
-pub fn post_corners(robot: &Robot) -> Vec<(f64, f64)> {
-    let mut corners: Vec<(f64, f64)> = Vec::new();
-    for a in &robot.exit_points {
-        if !corners
-            .iter()
-            .any(|c| (c.0 - a.x).abs() < 1e-6 && (c.1 - a.y).abs() < 1e-6)
-        {
-            corners.push((a.x, a.y));
-        }
-    }
-    corners
 }
 
 fn origin(p: &Vector3, r: &Matrix3) -> String {
@@ -88,6 +69,18 @@ fn material(name: &str, rgba: [f64; 4]) -> String {
         r#"<material name="{name}"><color rgba="{} {} {} {}"/></material>"#,
         rgba[0], rgba[1], rgba[2], rgba[3]
     )
+}
+
+/// One link with at most one visual (`geometry` at `at`, turned by `r`), and the joint
+/// that places it under `parent` at `origin`.
+struct Part<'a> {
+    link: &'a str,
+    visual: Option<(&'a str, &'a str, Vector3, Matrix3)>,
+    joint: &'a str,
+    kind: &'a str,
+    parent: &'a str,
+    origin: Vector3,
+    extra: &'a str,
 }
 
 fn visual(out: &mut String, at: &Vector3, r: &Matrix3, geometry: &str, mat: &str) {
@@ -106,6 +99,20 @@ fn joint(out: &mut String, name: &str, kind: &str, parent: &str, child: &str, at
     );
 }
 
+fn part(out: &mut String, p: Part<'_>) {
+    match &p.visual {
+        Some((geometry, mat, at, r)) => {
+            let _ = writeln!(out, r#"  <link name="{}">"#, p.link);
+            visual(out, at, r, geometry, mat);
+            let _ = writeln!(out, "  </link>");
+        }
+        None => {
+            let _ = writeln!(out, r#"  <link name="{}"/>"#, p.link);
+        }
+    }
+    joint(out, p.joint, p.kind, p.parent, p.link, &p.origin, p.extra);
+}
+
 /// Escapes the five XML special characters (the robot's name goes into an attribute).
 fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -118,6 +125,8 @@ fn xml_escape(s: &str) -> String {
 /// The URDF text of `robot`.
 pub fn urdf(robot: &Robot) -> String {
     let id = Matrix3::identity();
+    let zero = Vector3::zeros();
+    let d = Drawing::of(robot);
     let mut s = String::new();
     let _ = writeln!(s, r#"<?xml version="1.0"?>"#);
     let _ = writeln!(
@@ -139,129 +148,114 @@ pub fn urdf(robot: &Robot) -> String {
     let _ = writeln!(s, r#"  <link name="{WORLD}"/>"#);
 
     // The frame: a post per corner, from the floor to above the pulleys.
-    let top = robot.exit_points.iter().map(|a| a.z).fold(f64::MIN, f64::max) + FRAME_TOP_ABOVE_PULLEYS;
+    let top = d.frame_top;
     let _ = writeln!(s, r#"  <link name="{FRAME}">"#);
-    for (x, y) in post_corners(robot) {
+    for &(x, y) in &d.post_corners {
         let size = format!(r#"<box size="{POST_SECTION} {POST_SECTION} {top:.6}"/>"#);
         visual(&mut s, &Vector3::new(x, y, top / 2.0), &id, &size, "post");
     }
     let _ = writeln!(s, "  </link>");
-    joint(
-        &mut s,
-        "frame_joint",
-        "fixed",
-        WORLD,
-        FRAME,
-        &Vector3::zeros(),
-        "",
-    );
+    joint(&mut s, "frame_joint", "fixed", WORLD, FRAME, &zero, "");
 
+    let ball = format!(r#"<sphere radius="{}"/>"#, PULLEY_DIAMETER / 2.0);
     for i in 0..N_CABLES {
-        let link = exit_link(i);
-        let _ = writeln!(s, r#"  <link name="{link}">"#);
-        let ball = format!(r#"<sphere radius="{}"/>"#, PULLEY_DIAMETER / 2.0);
-        visual(&mut s, &Vector3::zeros(), &id, &ball, "pulley");
-        let _ = writeln!(s, "  </link>");
-        joint(
-            &mut s,
-            &format!("{link}_joint"),
-            "fixed",
-            WORLD,
-            &link,
-            &robot.a[i],
-            "",
-        );
+        let (link, name) = (exit_link(i), format!("{}_joint", exit_link(i)));
+        let visual = Some((ball.as_str(), "pulley", zero, id));
+        let p = Part {
+            link: &link,
+            visual,
+            joint: &name,
+            kind: "fixed",
+            parent: WORLD,
+            origin: robot.a[i],
+            extra: "",
+        };
+        part(&mut s, p);
     }
 
-    // The plate: a disk through its anchor candidates.
-    let c = &robot.anchor_candidates;
-    let radius = c.iter().map(|b| b.xy().norm()).fold(0.0, f64::max);
-    let (zlo, zhi) = c
-        .iter()
-        .fold((f64::MAX, f64::MIN), |s, b| (s.0.min(b.z), s.1.max(b.z)));
-    let thick = (zhi - zlo).max(PLATE_MIN_THICKNESS);
-    let _ = writeln!(s, r#"  <link name="{PLATE}">"#);
-    let disk = format!(r#"<cylinder radius="{radius:.6}" length="{thick:.6}"/>"#);
-    visual(
-        &mut s,
-        &Vector3::new(0.0, 0.0, (zlo + zhi) / 2.0),
-        &id,
-        &disk,
-        "plate",
+    // The plate: a disk through its anchor candidates, and its anchors.
+    let disk = format!(
+        r#"<cylinder radius="{:.6}" length="{:.6}"/>"#,
+        d.plate_radius, d.plate_thickness
     );
-    let _ = writeln!(s, "  </link>");
-    joint(
+    let mid = Vector3::new(0.0, 0.0, (d.plate_z.0 + d.plate_z.1) / 2.0);
+    let visual = Some((disk.as_str(), "plate", mid, id));
+    part(
         &mut s,
-        "plate_joint",
-        "floating",
-        WORLD,
-        PLATE,
-        &Vector3::zeros(),
-        "",
+        Part {
+            link: PLATE,
+            visual,
+            joint: "plate_joint",
+            kind: "floating",
+            parent: WORLD,
+            origin: zero,
+            extra: "",
+        },
     );
     for i in 0..N_CABLES {
-        let link = anchor_link(i);
-        let _ = writeln!(s, r#"  <link name="{link}">"#);
-        visual(
-            &mut s,
-            &Vector3::zeros(),
-            &id,
-            r#"<sphere radius="0.01"/>"#,
-            "anchor",
-        );
-        let _ = writeln!(s, "  </link>");
-        joint(
-            &mut s,
-            &format!("{link}_joint"),
-            "fixed",
-            PLATE,
-            &link,
-            &robot.b[i],
-            "",
-        );
+        let (link, name) = (anchor_link(i), format!("{}_joint", anchor_link(i)));
+        let visual = Some((r#"<sphere radius="0.01"/>"#, "anchor", zero, id));
+        let p = Part {
+            link: &link,
+            visual,
+            joint: &name,
+            kind: "fixed",
+            parent: PLATE,
+            origin: robot.b[i],
+            extra: "",
+        };
+        part(&mut s, p);
     }
 
     // The wrist at the sphere centre, its omni-wheels on their axles.
     let w = &robot.wrist;
     let (rs, ro) = (w.params.sphere_radius, w.params.omniwheel_radius);
-    let _ = writeln!(s, r#"  <link name="{WRIST}"/>"#);
-    joint(&mut s, "wrist_joint", "fixed", PLATE, WRIST, &w.params.center, "");
+    part(
+        &mut s,
+        Part {
+            link: WRIST,
+            visual: None,
+            joint: "wrist_joint",
+            kind: "fixed",
+            parent: PLATE,
+            origin: w.params.center,
+            extra: "",
+        },
+    );
+    let wheel = format!(r#"<cylinder radius="{ro:.6}" length="{WHEEL_WIDTH}"/>"#);
     for k in 0..3 {
-        let link = format!("wheel_{}", k + 1);
-        let axle = w.normals[k].cross(&w.actuation[k]).normalize();
-        let _ = writeln!(s, r#"  <link name="{link}">"#);
-        let wheel = format!(r#"<cylinder radius="{ro:.6}" length="{WHEEL_WIDTH}"/>"#);
-        visual(&mut s, &Vector3::zeros(), &z_onto(&axle), &wheel, "wheel");
-        let _ = writeln!(s, "  </link>");
+        let (centre, axle) = Drawing::wheel(robot, k);
+        let (link, name) = (wheel_link(k), wheel_joint(k));
         let axis = format!(r#"<axis xyz="{:.6} {:.6} {:.6}"/>"#, axle.x, axle.y, axle.z);
-        joint(
+        let visual = Some((wheel.as_str(), "wheel", zero, z_onto(&axle)));
+        let origin = centre - w.params.center;
+        part(
             &mut s,
-            &wheel_joint(k),
-            "continuous",
-            WRIST,
-            &link,
-            &(w.normals[k] * (rs + ro)),
-            &axis,
+            Part {
+                link: &link,
+                visual,
+                joint: &name,
+                kind: "continuous",
+                parent: WRIST,
+                origin,
+                extra: &axis,
+            },
         );
     }
 
-    let _ = writeln!(s, r#"  <link name="{SPHERE}">"#);
-    visual(
+    let ball = format!(r#"<sphere radius="{rs:.6}"/>"#);
+    let visual = Some((ball.as_str(), "sphere", zero, id));
+    part(
         &mut s,
-        &Vector3::zeros(),
-        &id,
-        &format!(r#"<sphere radius="{rs:.6}"/>"#),
-        "sphere",
-    );
-    let _ = writeln!(s, "  </link>");
-    joint(
-        &mut s,
-        "sphere_joint",
-        "floating",
-        PLATE,
-        SPHERE,
-        &w.params.center,
-        "",
+        Part {
+            link: SPHERE,
+            visual,
+            joint: "sphere_joint",
+            kind: "floating",
+            parent: PLATE,
+            origin: w.params.center,
+            extra: "",
+        },
     );
     let _ = writeln!(s, "</robot>");
     s

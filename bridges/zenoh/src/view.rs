@@ -7,6 +7,72 @@
 use cdpr_model::{Robot, Vector3, N_CABLES};
 use cdpr_msgs::Telemetry;
 
+/// Drawing assumption (no dimension in the config): 40 mm square frame posts.
+pub const POST_SECTION: f64 = 0.04;
+/// Drawing assumption: a pulley drawn as a 60 mm ball at its exit point.
+pub const PULLEY_DIAMETER: f64 = 0.06;
+/// Drawing assumption: the frame's top is 0.1 m above the highest exit point (the default
+/// config puts the upper pulleys 0.1 m below the top).
+pub const FRAME_TOP_ABOVE_PULLEYS: f64 = 0.1;
+/// Drawing assumption: the plate is at least 10 mm thick (its anchor points' height span,
+/// when larger, sets it).
+pub const PLATE_MIN_THICKNESS: f64 = 0.01;
+/// Drawing assumption: omni-wheels 20 mm wide.
+pub const WHEEL_WIDTH: f64 = 0.02;
+
+/// The robot's bodies as every viewer draws them (the Foxglove scene, the ROS 2 URDF),
+/// from the config and the drawing assumptions above; none of it enters the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Drawing {
+    /// One post per distinct (x, y) of the exit points, in order around their centroid.
+    pub post_corners: Vec<(f64, f64)>,
+    /// Height of the frame's top, m.
+    pub frame_top: f64,
+    /// The plate as a disk in F1: through its farthest anchor candidate, spanning their
+    /// heights (at least [`PLATE_MIN_THICKNESS`]).
+    pub plate_radius: f64,
+    pub plate_z: (f64, f64),
+    pub plate_thickness: f64,
+}
+
+impl Drawing {
+    pub fn of(robot: &Robot) -> Self {
+        let mut corners: Vec<(f64, f64)> = Vec::new();
+        for a in &robot.exit_points {
+            if !corners
+                .iter()
+                .any(|c| (c.0 - a.x).abs() < 1e-6 && (c.1 - a.y).abs() < 1e-6)
+            {
+                corners.push((a.x, a.y));
+            }
+        }
+        let n = corners.len() as f64;
+        let (cx, cy) = corners
+            .iter()
+            .fold((0.0, 0.0), |s, c| (s.0 + c.0 / n, s.1 + c.1 / n));
+        corners.sort_by(|a, b| (a.1 - cy).atan2(a.0 - cx).total_cmp(&(b.1 - cy).atan2(b.0 - cx)));
+        let c = &robot.anchor_candidates;
+        let (zlo, zhi) = c
+            .iter()
+            .fold((f64::MAX, f64::MIN), |s, b| (s.0.min(b.z), s.1.max(b.z)));
+        Self {
+            post_corners: corners,
+            frame_top: robot.exit_points.iter().map(|a| a.z).fold(f64::MIN, f64::max)
+                + FRAME_TOP_ABOVE_PULLEYS,
+            plate_radius: c.iter().map(|b| b.xy().norm()).fold(0.0, f64::max),
+            plate_z: (zlo, zhi),
+            plate_thickness: (zhi - zlo).max(PLATE_MIN_THICKNESS),
+        }
+    }
+
+    /// Omni-wheel `k`'s centre (F1) and axle direction (unit).
+    pub fn wheel(robot: &Robot, k: usize) -> (Vector3, Vector3) {
+        let w = &robot.wrist;
+        let centre = w.params.center + w.normals[k] * (w.params.sphere_radius + w.params.omniwheel_radius);
+        (centre, w.normals[k].cross(&w.actuation[k]).normalize())
+    }
+}
+
 /// What a cable's tension means for the operator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CableState {
